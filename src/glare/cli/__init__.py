@@ -1,0 +1,77 @@
+"""The ``glare`` command: argparse over library calls, nothing else.
+
+One module per command group (``cli/io.py``: info, examples, export, demo; ``cli/plan.py``:
+plan, validate; ...). Each declares its subcommands with ``@command`` on a function that
+takes the subparsers object, adds its parser and sets ``func`` to a
+``_cmd_<name>(args) -> int``. Progress bars and tables live here; the library only logs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+from rich.console import Console
+
+from .errors import GlareError
+
+console = Console()
+err_console = Console(stderr=True)
+
+# Registered by the _add_* functions below, in the order `glare --help` lists them.
+_COMMANDS: list = []
+
+
+def command(add):
+    """Register a subcommand's argument declaration."""
+    _COMMANDS.append(add)
+    return add
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="glare",
+        description="Robotic assembly planning from CAD: relations, disassembly plans, optimised sequences.",
+    )
+    parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for add in _COMMANDS:
+        add(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.debug else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args.func(args) or 0)
+    except GlareError as exc:
+        if args.debug:
+            raise
+        err_console.print(f"[bold red]error:[/] {exc}", highlight=False)
+        return 2
+    except KeyboardInterrupt:
+        err_console.print("interrupted")
+        return 130
+
+
+_GROUPS = ("io", "relations", "plan", "optimize", "generate", "report", "learning", "annotate")
+
+
+def _register_groups() -> None:
+    import importlib
+
+    for group in _GROUPS:
+        try:
+            importlib.import_module(f"{__name__}.{group}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__name__}.{group}":
+                raise
+
+
+_register_groups()
+
+if __name__ == "__main__":
+    sys.exit(main())

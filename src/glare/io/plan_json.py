@@ -1,0 +1,143 @@
+"""The ``glare.plan/1`` file (format in DESIGN.md): read and write with validation."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, fields
+from pathlib import Path
+
+from ..errors import InputError, PlanFileError
+from ..model.assembly import Assembly
+from ..model.plan import Cost, Plan, Primitive, Step, Timings, Unremoved
+from .relations_json import atomic_write_text
+
+__all__ = ["FORMAT", "plan_to_dict", "plan_from_dict", "read_plan", "write_plan"]
+
+FORMAT = "glare.plan/1"
+
+
+def _r(x, nd=9):
+    return None if x is None else round(float(x), nd)
+
+
+def _primitive_to_dict(p: Primitive) -> dict:
+    out: dict = {"type": p.type.value}
+    if p.direction is not None:
+        out["direction"] = [_r(x) for x in p.direction]
+    if p.distance is not None:
+        out["distance"] = _r(p.distance, 6)
+    if p.axis is not None:
+        out["axis"] = [_r(x) for x in p.axis]
+    if p.turns is not None:
+        out["turns"] = _r(p.turns, 4)
+    if p.pitch is not None:
+        out["pitch"] = _r(p.pitch, 4)
+    return out
+
+
+def plan_to_dict(plan: Plan) -> dict:
+    return {
+        "format": FORMAT,
+        "units": plan.units,
+        "assembly": {"name": plan.assembly_name, "source": plan.source, "parts": list(plan.parts)},
+        "success": plan.success,
+        "steps": [
+            {
+                "index": s.index, "part": s.part, "level": s.level, "sdof": s.sdof.value,
+                "direction": [_r(x) for x in s.direction], "distance": _r(s.distance, 6),
+                "tool": s.tool, "primitives": [_primitive_to_dict(p) for p in s.primitives],
+                "blocked_by": s.blocked_by, "subgraph": s.subgraph, "after": list(s.after),
+                "position": None if s.position is None else [_r(x, 6) for x in s.position],
+            }
+            for s in plan.steps
+        ],
+        "assembly_order": plan.assembly_order,
+        "unremoved": [
+            {"part": u.part, "reason": u.reason, "sdof": u.sdof.value, "blocked_by": u.blocked_by,
+             "tried": [[_r(x) for x in d] for d in u.tried]}
+            for u in plan.unremoved
+        ],
+        "interfering": [list(p) for p in plan.interfering],
+        "cost": asdict(plan.cost),
+        "timings": {k: _r(v, 6) for k, v in asdict(plan.timings).items()},
+        "seed": plan.seed,
+    }
+
+
+def _known(cls, data: dict) -> dict:
+    names = {f.name for f in fields(cls)}
+    return {k: v for k, v in data.items() if k in names}
+
+
+def plan_from_dict(data, assembly: Assembly | None = None) -> Plan:
+    """Validate a parsed ``glare.plan/1`` document and build the :class:`Plan`.
+
+    With `assembly`, every part the plan names must exist in it.
+    """
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise PlanFileError(f"not a {FORMAT} document (its 'format' field must be {FORMAT!r})")
+    try:
+        info = data["assembly"]
+        steps = []
+        for i, s in enumerate(data.get("steps", [])):
+            try:
+                steps.append(Step(
+                    index=int(s.get("index", i)), part=str(s["part"]), level=int(s.get("level", 0)),
+                    sdof=s.get("sdof", "fits"), direction=s["direction"], distance=float(s.get("distance", 0.0)),
+                    tool=str(s.get("tool", "gripper")),
+                    primitives=tuple(Primitive(**_known(Primitive, p)) for p in s.get("primitives", [])),
+                    blocked_by={str(k): list(v) for k, v in s.get("blocked_by", {}).items()},
+                    subgraph=int(s.get("subgraph", 0)),
+                    after=tuple(str(p) for p in s.get("after", [])),
+                    position=s.get("position"),
+                ))
+            except (KeyError, TypeError, ValueError) as exc:
+                raise PlanFileError(f"step {i}: malformed ({exc})") from None
+        unremoved = tuple(
+            Unremoved(part=str(u["part"]), reason=str(u.get("reason", "blocked")), sdof=u.get("sdof", "fix"),
+                      blocked_by={str(k): list(v) for k, v in u.get("blocked_by", {}).items()},
+                      tried=tuple(tuple(d) for d in u.get("tried", [])))
+            for u in data.get("unremoved", [])
+        )
+        plan = Plan(
+            assembly_name=str(info.get("name", "")), source=str(info.get("source", "")),
+            parts=tuple(info.get("parts", [s.part for s in steps])), success=bool(data["success"]),
+            steps=tuple(steps), unremoved=unremoved, units=str(data.get("units", "mm")),
+            cost=Cost(**_known(Cost, data.get("cost", {}))), timings=Timings(**_known(Timings, data.get("timings", {}))),
+            interfering=tuple(tuple(p) for p in data.get("interfering", [])), seed=int(data.get("seed", 0)),
+        )
+    except PlanFileError:
+        raise
+    except (KeyError, TypeError, ValueError, InputError) as exc:
+        raise PlanFileError(f"malformed plan: {exc}") from None
+    for s in plan.steps:
+        for primitive in s.primitives:
+            if primitive.direction is not None and len(primitive.direction) != 3:
+                raise PlanFileError(f"step {s.index}: primitive direction must have 3 components")
+    if assembly is not None:
+        known = set(assembly.names)
+        for name in [s.part for s in plan.steps] + [u.part for u in plan.unremoved]:
+            if name not in known:
+                raise PlanFileError(f"the plan names part {name!r}, which the assembly {assembly.name!r} does not have")
+    seen = [s.part for s in plan.steps]
+    if len(seen) != len(set(seen)):
+        raise PlanFileError("the plan removes some part twice")
+    return plan
+
+
+def read_plan(path, assembly: Assembly | None = None) -> Plan:
+    path = Path(path)
+    if not path.is_file():
+        raise PlanFileError(f"plan file {path} does not exist")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise PlanFileError(f"plan file {path} is not valid JSON: {exc}") from None
+    try:
+        return plan_from_dict(data, assembly)
+    except PlanFileError as exc:
+        raise PlanFileError(f"{path}: {exc}") from None
+
+
+def write_plan(plan: Plan, path) -> Path:
+    return atomic_write_text(path, json.dumps(plan_to_dict(plan), indent=1) + "\n")

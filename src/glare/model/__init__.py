@@ -1,0 +1,12 @@
+"""The data model: assemblies, relations and plans. Dataclasses only, no I/O."""
+
+from .assembly import Assembly, Face, Part, SurfaceType
+from .plan import Cost, Plan, Primitive, PrimitiveType, SDof, Step, Timings, Unremoved, direction_label
+from .relation import Region, Relation, RelationalModel, RelationSource, RelationType
+
+__all__ = [
+    "Assembly", "Face", "Part", "SurfaceType",
+    "Relation", "RelationalModel", "RelationType", "RelationSource", "Region",
+    "Plan", "Step", "Primitive", "PrimitiveType", "SDof", "Unremoved", "Cost", "Timings",
+    "direction_label",
+]

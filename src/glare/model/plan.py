@@ -1,0 +1,241 @@
+"""Disassembly plans: steps with directions and manipulation primitives.
+
+Dataclasses only. The ``glare.plan/1`` JSON lives in :mod:`glare.io.plan_json`.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+__all__ = [
+    "SDof", "PrimitiveType", "Primitive", "Step", "Unremoved", "Cost", "Timings", "Plan",
+    "direction_label",
+]
+
+
+class SDof(enum.StrEnum):
+    """Symbolic degree-of-freedom state of a part (Mosemann 2000; paper eq. 2).
+
+    Ordered by connection cost: ``free < agpp < fits < rot < lin < fix``.
+    """
+
+    FREE = "free"
+    AGPP = "agpp"
+    FITS = "fits"
+    ROT = "rot"
+    LIN = "lin"
+    FIX = "fix"
+
+    @property
+    def cost(self) -> int:
+        """Connection cost CC: the cheaper, the earlier a part is tried."""
+        return _SDOF_ORDER.index(self)
+
+
+_SDOF_ORDER = [SDof.FREE, SDof.AGPP, SDof.FITS, SDof.ROT, SDof.LIN, SDof.FIX]
+
+
+class PrimitiveType(enum.StrEnum):
+    TWIST = "twist"  # unscrew about an axis
+    PULL = "pull"    # translate out of a constrained contact
+    MOVE = "move"    # transfer a free or resting part
+    PUT = "put"      # set the part down
+
+
+@dataclass(frozen=True, slots=True)
+class Primitive:
+    """One robot action. `direction` and `distance` for pull/move; `axis` and `turns` for twist."""
+
+    type: PrimitiveType
+    direction: tuple[float, float, float] | None = None
+    distance: float | None = None
+    axis: tuple[float, float, float] | None = None
+    turns: float | None = None
+    pitch: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "type", PrimitiveType(self.type))
+        for name in ("direction", "axis"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, tuple(float(x) for x in np.asarray(value).reshape(3)))
+
+
+@dataclass(frozen=True, slots=True)
+class Step:
+    """Removal of one part.
+
+    Attributes
+    ----------
+    index : int
+        Position in disassembly order, from 0.
+    part : str
+    level : int
+        Visibility level j of the removal (paper algorithm 2); parts of one level are
+        removable in the same assembly state.
+    sdof : SDof
+        State of the part when it was removed.
+    direction : (3,) float tuple
+        Unit removal direction d_a, world frame.
+    distance : float
+        Travel until the part is clear of every part still in place.
+    tool : str
+        Tool the robot uses (``gripper``, ``screwdriver``, ...).
+    primitives : tuple of Primitive
+    blocked_by : dict of str to list of str
+        For the candidate directions tried before d_a (label from :func:`direction_label`),
+        the parts that blocked them. The optimizer builds precedences from these.
+    subgraph : int
+        Index of the connected subgraph it was planned in.
+    after : tuple of str
+        Precedences: every part whose volume the sweep along `direction` would hit in the
+        full assembly. Any order that removes these before this part is valid.
+    position : (3,) float tuple or None
+        Grasp point: the part's centroid at the assembled pose (for robot motion times).
+    """
+
+    index: int
+    part: str
+    level: int
+    sdof: SDof
+    direction: tuple[float, float, float]
+    distance: float
+    tool: str = "gripper"
+    primitives: tuple[Primitive, ...] = ()
+    blocked_by: dict[str, list[str]] = field(default_factory=dict)
+    subgraph: int = 0
+    after: tuple[str, ...] = ()
+    position: tuple[float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sdof", SDof(self.sdof))
+        object.__setattr__(self, "after", tuple(self.after))
+        if self.position is not None:
+            object.__setattr__(self, "position", tuple(float(x) for x in np.asarray(self.position).reshape(3)))
+        object.__setattr__(self, "direction", tuple(float(x) for x in np.asarray(self.direction).reshape(3)))
+        object.__setattr__(self, "distance", float(self.distance))
+        object.__setattr__(self, "primitives", tuple(self.primitives))
+
+    @property
+    def vector(self) -> np.ndarray:
+        return np.array(self.direction)
+
+
+@dataclass(frozen=True, slots=True)
+class Unremoved:
+    """A part planning could not remove, with why.
+
+    `blocked_by` maps each tried direction's label to the parts that blocked it.
+    """
+
+    part: str
+    reason: str
+    sdof: SDof = SDof.FIX
+    blocked_by: dict[str, list[str]] = field(default_factory=dict)
+    tried: tuple[tuple[float, float, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sdof", SDof(self.sdof))
+        object.__setattr__(self, "tried", tuple(tuple(float(x) for x in d) for d in self.tried))
+
+
+@dataclass(frozen=True, slots=True)
+class Cost:
+    """Robot time of the plan in seconds."""
+
+    motion_s: float = 0.0
+    tool_change_s: float = 0.0
+    total_s: float = 0.0
+    method: str = "none"
+    optimal: bool = False
+    lower_bound_s: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Timings:
+    """Per-stage wall time of planning in seconds (paper table 3)."""
+
+    total_s: float = 0.0
+    raycast_s: float = 0.0
+    directions_s: float = 0.0
+    collision_s: float = 0.0
+    symbolic_s: float = 0.0
+    relations_s: float = 0.0
+    optimize_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A disassembly plan and its reverse.
+
+    Attributes
+    ----------
+    assembly_name, source : str
+    parts : tuple of str
+        Every part of the assembly planned.
+    success : bool
+        True when every part was removed.
+    steps : tuple of Step
+        In disassembly order.
+    unremoved : tuple of Unremoved
+    interfering : tuple of (str, str)
+        Pairs that already interpenetrated at the assembled pose (inserted or modelled threads).
+    """
+
+    assembly_name: str
+    source: str
+    parts: tuple[str, ...]
+    success: bool
+    steps: tuple[Step, ...] = ()
+    unremoved: tuple[Unremoved, ...] = ()
+    units: str = "mm"
+    cost: Cost = field(default_factory=Cost)
+    timings: Timings = field(default_factory=Timings)
+    interfering: tuple[tuple[str, str], ...] = ()
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "parts", tuple(self.parts))
+        object.__setattr__(self, "steps", tuple(self.steps))
+        object.__setattr__(self, "unremoved", tuple(self.unremoved))
+        object.__setattr__(self, "interfering", tuple(tuple(p) for p in self.interfering))
+
+    @property
+    def assembly_order(self) -> list[str]:
+        """Reverse of the disassembly order; parts never removed come first (they stay as the base)."""
+        return [u.part for u in self.unremoved] + [s.part for s in reversed(self.steps)]
+
+    def step(self, part: str) -> Step:
+        for s in self.steps:
+            if s.part == part:
+                return s
+        raise KeyError(f"plan has no step for part {part!r}")
+
+    def reordered(self, order, cost: Cost | None = None) -> "Plan":
+        """The plan with its steps in `order` (a permutation of step parts), reindexed."""
+        by_part = {s.part: s for s in self.steps}
+        steps = tuple(replace(by_part[name], index=i) for i, name in enumerate(order))
+        if sorted(order) != sorted(by_part):
+            raise ValueError("order must be a permutation of the plan's step parts")
+        return replace(self, steps=steps, cost=self.cost if cost is None else cost)
+
+
+_AXES = {(1, 0, 0): "+x", (-1, 0, 0): "-x", (0, 1, 0): "+y", (0, -1, 0): "-y", (0, 0, 1): "+z", (0, 0, -1): "-z"}
+
+
+def direction_label(direction) -> str:
+    """``+x`` ... ``-z`` for axis directions, else the rounded vector.
+
+    >>> direction_label([0, 0, -1.0])
+    '-z'
+    >>> direction_label([0.6, 0.8, 0])
+    '(0.600, 0.800, 0.000)'
+    """
+    d = np.asarray(direction, dtype=np.float64)
+    rounded = tuple(int(x) for x in np.round(d))
+    if rounded in _AXES and np.allclose(d, rounded, atol=1e-6):
+        return _AXES[rounded]
+    return "(" + ", ".join(f"{x:.3f}" for x in d) + ")"
