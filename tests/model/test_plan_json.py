@@ -1,0 +1,51 @@
+import json
+
+import pytest
+
+from glare.errors import PlanFileError
+from glare.io import plan_from_dict, plan_to_dict, read_plan, write_plan
+from glare.model import Cost, Plan, Primitive, Step, Timings, Unremoved
+
+
+def _plan():
+    steps = (
+        Step(0, "bolt", 0, "lin", [0, 0, 1], 12.5, "screwdriver",
+             (Primitive("twist", axis=[0, 0, 1], turns=5, pitch=1.0), Primitive("pull", [0, 0, 1], 12.5), Primitive("put")),
+             blocked_by={"-z": ["base"]}, after=("cap",), position=(0, 0, 3)),
+        Step(1, "cap", 0, "fits", [0, 1, 0], 3.0),
+    )
+    return Plan("demo", "example:demo", ("bolt", "cap", "base"), False, steps,
+                (Unremoved("base", "blocked", "fix", {"+z": ["x"]}, ((0, 0, 1),)),),
+                cost=Cost(1, 2, 3, "exact", True), timings=Timings(total_s=0.5), interfering=(("bolt", "base"),))
+
+
+def test_round_trip(tmp_path):
+    path = write_plan(_plan(), tmp_path / "p.json")
+    back = read_plan(path)
+    assert plan_to_dict(back) == plan_to_dict(_plan())
+    data = json.loads(path.read_text())
+    assert data["format"] == "glare.plan/1"
+    assert data["assembly_order"] == ["base", "cap", "bolt"]
+    assert data["steps"][0]["primitives"][0] == {"type": "twist", "axis": [0.0, 0.0, 1.0], "turns": 5.0, "pitch": 1.0}
+    assert set(data["timings"]) >= {"total_s", "raycast_s", "directions_s", "collision_s", "symbolic_s"}
+
+
+@pytest.mark.parametrize(
+    "mutate, match",
+    [(lambda d: d.update(format="x"), "glare.plan/1"),
+     (lambda d: d["steps"][0].pop("part"), "step 0"),
+     (lambda d: d["steps"][1].update(part="bolt"), "twice"),
+     (lambda d: d["steps"][0].update(sdof="stuck"), "step 0")],
+)
+def test_rejects_malformed(mutate, match):
+    data = plan_to_dict(_plan())
+    mutate(data)
+    with pytest.raises(PlanFileError, match=match):
+        plan_from_dict(data)
+
+
+def test_not_json(tmp_path):
+    p = tmp_path / "p.json"
+    p.write_text("{not json")
+    with pytest.raises(PlanFileError, match="not valid JSON"):
+        read_plan(p)
