@@ -20,6 +20,8 @@ __all__ = [
     "ConfigError",
     "CheckpointError",
     "MissingDependencyError",
+    "EditConflictError",
+    "GenerationError",
 ]
 
 
@@ -80,3 +82,12 @@ class CheckpointError(InputError):
 
 class MissingDependencyError(GlareError, ImportError):
     """An optional dependency is not installed; the message names the extra to install."""
+
+
+class EditConflictError(GlareError):
+    """An edit or save was based on an older version of a file that changed since (another tab
+    or program); nothing was written, and the message says how to get the current version."""
+
+
+class GenerationError(GlareError):
+    """The assembly generator could not make a design that passes its self-check."""

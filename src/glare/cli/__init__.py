@@ -14,7 +14,7 @@ import sys
 
 from rich.console import Console
 
-from .errors import GlareError
+from ..errors import GlareError
 
 console = Console()
 err_console = Console(stderr=True)

@@ -1,0 +1,148 @@
+"""How long geometric relation extraction takes, per assembly and per stage.
+
+    python bench/relations.py                          # built-in examples + ../shared/data
+    python bench/relations.py --data ../shared/data --repeat 3 --json bench-relations.json
+
+Every assembly is measured from its STEP file (B-rep faces from the reader) and from its
+meshes (OBJ folder or ASAP folder; faces found by patch segmentation); the built-in
+examples' meshes are written to a temporary folder first. Loading is not counted. Stages:
+``segment_s`` (mesh patches, meshes only), ``extract_s`` (threads, candidate pairs,
+face matching), ``total_s`` their sum (wall clock), and ``cpu_s`` the process CPU time of
+both; the best of ``--repeat`` runs is reported. The issue's targets: the 57-part toy
+truck under 10 s, assemblies of at most 17 parts under 2 s. They are judged on CPU time,
+because the development machine's two cores are shared and wall time there measures the
+neighbours; the load average is recorded in the JSON. Extraction is deterministic (no
+randomness), so there is no seed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from glare import examples
+from glare.io import load_assembly
+from glare.io.meshes import write_mesh_folder
+from glare.relations import extract_relations, with_patches
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _git_commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
+                              cwd=ROOT).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def _cpu() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip() + f" x{os.cpu_count()}"
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def _sources(data: Path | None, tmp: Path) -> list[tuple[str, str, Path]]:
+    """(assembly name, input kind, path) for every example and data set."""
+    out = []
+    for name in examples.names():
+        path = examples.path(name)
+        if path.suffix.lower() in (".step", ".stp"):
+            out.append((f"example:{name}", "step", path))
+            folder = tmp / name
+            write_mesh_folder(examples.load(name), folder)
+            out.append((f"example:{name}", "obj", folder))
+        else:
+            out.append((f"example:{name}", "mesh", path))
+    if data is not None and data.is_dir():
+        for step in sorted([*data.rglob("*.step"), *data.rglob("*.stp")]):
+            out.append((step.parent.name, "step", step))
+            if (step.parent / "meshes").is_dir():
+                out.append((step.parent.name, "obj", step.parent / "meshes"))
+        for config in sorted(data.rglob("config.json")):
+            out.append((config.parent.name, "asap", config.parent))
+    return out
+
+
+def _measure(path: Path, repeat: int) -> dict:
+    assembly = load_assembly(path)
+    best = None
+    for _ in range(repeat):
+        c0, t0 = time.process_time(), time.perf_counter()
+        patched = with_patches(assembly)
+        t1 = time.perf_counter()
+        model = extract_relations(patched)
+        c2, t2 = time.process_time(), time.perf_counter()
+        run = {"segment_s": t1 - t0, "extract_s": t2 - t1, "total_s": t2 - t0, "cpu_s": c2 - c0}
+        if best is None or run["total_s"] < best["total_s"]:
+            best = run
+    return {"parts": len(assembly), "triangles": int(sum(len(p.triangles) for p in assembly.parts)),
+            "relations": model.counts(), "threaded": len(model.threaded), **best}
+
+
+def _target(parts: int) -> float | None:
+    if parts <= 17:
+        return 2.0
+    if parts <= 57:
+        return 10.0
+    return None
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data",
+                        help="folder of real assemblies (default ../shared/data; skipped when missing)")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per assembly; the best is reported (default 3)")
+    parser.add_argument("--json", type=Path, default=None, help="write the results here as JSON")
+    parser.add_argument("--only", default=None, help="measure only assemblies whose name contains this")
+    args = parser.parse_args(argv)
+
+    console = Console(width=max(Console().width, 140))
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, kind, path in _sources(args.data, Path(tmp)):
+            if args.only and args.only not in name:
+                continue
+            with console.status(f"{name} ({kind})"):
+                result = _measure(path, max(1, args.repeat))
+            target = _target(result["parts"])
+            rows.append({"assembly": name, "input": kind, "path": str(path), "target_s": target,
+                         "met": None if target is None else result["cpu_s"] < target, **result})
+
+    table = Table(title="relation extraction (best of %d; loading not counted)" % max(1, args.repeat))
+    for column in ("assembly", "input", "parts", "triangles", "segment s", "extract s", "total s", "cpu s", "target",
+                   "cong", "conc", "screw"):
+        table.add_column(column, justify="left" if column in ("assembly", "input") else "right")
+    for r in rows:
+        met = "" if r["target_s"] is None else ("[green]ok[/]" if r["met"] else "[red]missed[/]")
+        table.add_row(r["assembly"], r["input"], str(r["parts"]), str(r["triangles"]), f"{r['segment_s']:.3f}",
+                      f"{r['extract_s']:.3f}", f"{r['total_s']:.3f}", f"{r['cpu_s']:.3f}",
+                      f"< {r['target_s']:.0f} s {met}" if r["target_s"] else "",
+                      *(str(r["relations"][t]) for t in ("congruent", "concentric", "screwed")))
+    console.print(table)
+    if args.json is not None:
+        args.json.write_text(json.dumps({
+            "command": " ".join([Path(sys.argv[0]).name, *(argv if argv is not None else sys.argv[1:])]),
+            "commit": _git_commit(), "cpu": _cpu(), "python": platform.python_version(),
+            "load_average": os.getloadavg(), "results": rows,
+        }, indent=1) + "\n")
+        console.print(f"wrote {args.json}")
+    return 0 if all(r["met"] is not False for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

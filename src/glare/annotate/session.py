@@ -1,0 +1,465 @@
+"""The annotator's editing state: relations under review, undo/redo, journal, lossless saves.
+
+One :class:`AnnotationSession` per relations file. Every edit is an operation (a small
+JSON object) applied under a lock, numbered by :attr:`AnnotationSession.version`, and
+appended to a journal beside the file (``rel.json.journal``) before it is acknowledged, so
+a crash or a closed tab loses nothing: reopening replays the journal onto the file it was
+based on. Saving writes ``glare.relations/1`` atomically (temporary file, fsync, rename),
+copies the version it replaces to ``rel.json.bak`` first, and starts a fresh journal.
+
+Two guards keep writers from silently overwriting each other:
+
+* every edit and save names the version it was based on; a tab that is behind gets
+  :class:`~glare.errors.EditConflictError` (HTTP 409) and must reload;
+* a save checks that the file on disk is still the one this session read (SHA-256), so
+  another program or a second annotator on the same file is detected too.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from ..errors import EditConflictError, InputError, RelationsFileError
+from ..io.relations_json import atomic_write_text, relation_to_dict, relations_from_dict, relations_to_dict
+from ..model.assembly import Assembly
+from ..model.plan import Plan
+from ..model.relation import RelationalModel, RelationSource, RelationType
+from ..tolerances import TOLERANCES
+from .propose import propose_relation
+
+__all__ = ["AnnotationSession", "Status", "JOURNAL_FORMAT", "UNCERTAIN_BELOW", "journal_path", "backup_path"]
+
+JOURNAL_FORMAT = "glare.annotate-journal/1"
+
+#: Relations below this confidence are flagged for review first (besides every learned one).
+UNCERTAIN_BELOW = 0.8
+
+
+class Status:
+    """Review state of one relation (plain strings, as they appear in JSON)."""
+
+    PENDING = "pending"
+    CONFIRMED = "confirmed"
+    REJECTED = "rejected"
+
+
+def journal_path(path: Path) -> Path:
+    """Where the unsaved edits of relations file `path` are journaled."""
+    return path.with_name(path.name + ".journal")
+
+
+def backup_path(path: Path) -> Path:
+    """Where the version a save replaces is kept."""
+    return path.with_name(path.name + ".bak")
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _disk_sha(path: Path) -> str | None:
+    try:
+        return _sha256(path.read_bytes())
+    except FileNotFoundError:
+        return None
+
+
+class AnnotationSession:
+    """Editable relations of one assembly, bound to one ``glare.relations/1`` file.
+
+    Build it with :meth:`open`. All methods are thread-safe (the server answers each
+    request in its own thread).
+
+    Attributes
+    ----------
+    assembly : Assembly
+    path : Path
+        The relations file that :meth:`save` writes.
+    plan : Plan or None
+        The plan whose failure report the page shows (from ``--plan``, then each re-plan).
+    version : int
+        Number of edits applied since the session opened (undo and redo count as edits).
+    restored : int
+        Edits replayed from the journal when the session opened.
+    messages : list of str
+        Things the person should be told on load (journal set aside, relations extracted).
+    """
+
+    def __init__(self, assembly: Assembly, path: Path, model: RelationalModel, disk_sha: str | None,
+                 plan: Plan | None = None) -> None:
+        self.assembly = assembly
+        self.path = path
+        self.plan = plan
+        self.version = 0
+        self.restored = 0
+        self.messages: list[str] = []
+        self.saved_version = 0
+        self._tolerances = model.tolerances
+        self._units = model.units
+        self._disk_sha = disk_sha
+        self._lock = threading.RLock()
+        self._records: dict[str, dict] = {}
+        self._order: list[str] = []
+        self._threaded: set[str] = set(model.threaded)
+        self._next = 0
+        self._undo: list[dict] = []
+        self._redo: list[dict] = []
+        for relation in model.relations:
+            # What a person made or checked before comes back as confirmed.
+            status = Status.CONFIRMED if relation.source is RelationSource.USER else Status.PENDING
+            self._insert(relation, status)
+
+    # ------------------------------------------------------------------ opening
+    @classmethod
+    def open(cls, assembly: Assembly, path, *, initial: RelationalModel | None = None,
+             plan: Plan | None = None) -> "AnnotationSession":
+        """Open the relations file `path` for `assembly`, replaying unsaved edits from its journal.
+
+        Parameters
+        ----------
+        assembly : Assembly
+        path : path-like
+            ``glare.relations/1`` file. When it does not exist yet, `initial` (or no
+            relations) is the starting point and the first save creates it.
+        initial : RelationalModel, optional
+            Relations to start from when `path` does not exist (e.g. extracted ones).
+        plan : Plan, optional
+            A plan of `assembly` whose failure report to show.
+
+        Raises
+        ------
+        RelationsFileError
+            When the file exists but is not a valid ``glare.relations/1`` for `assembly`.
+        InputError
+            When its folder is not writable (the journal and the saves live there).
+        """
+        path = Path(path).resolve()
+        if path.exists():
+            raw = path.read_bytes()
+            try:
+                data = json.loads(raw.decode("utf-8"))
+                model = relations_from_dict(data, assembly)
+            except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+                raise RelationsFileError(f"relations file {path} is not valid JSON: {exc}") from None
+            except RelationsFileError as exc:
+                raise RelationsFileError(f"{path}: {exc}") from None
+            session = cls(assembly, path, model, _sha256(raw), plan)
+        else:
+            model = initial if initial is not None else RelationalModel(units=assembly.units)
+            session = cls(assembly, path, model, None, plan)
+        try:
+            session._recover()
+        except OSError as exc:
+            raise InputError(
+                f"cannot keep the edit journal beside {path} ({exc.strerror or exc}); "
+                "copy the relations file to a folder you can write and open that (--relations)"
+            ) from None
+        return session
+
+    def _recover(self) -> None:
+        """Replay the journal when it was written against the file now on disk."""
+        journal = journal_path(self.path)
+        if not journal.exists():
+            self._start_journal()
+            return
+        lines = journal.read_text(encoding="utf-8").splitlines()
+        header = _parse_line(lines[0]) if lines else None
+        if not header or header.get("format") != JOURNAL_FORMAT or header.get("base_sha256") != self._disk_sha:
+            aside = journal.with_name(f"{journal.name}.{time.strftime('%Y%m%d-%H%M%S')}.orphan")
+            journal.replace(aside)
+            self.messages.append(
+                f"unsaved edits in {journal.name} were made on another version of {self.path.name}; "
+                f"they were kept in {aside.name} but not applied"
+            )
+            self._start_journal()
+            return
+        entries = [e for e in (_parse_line(line) for line in lines[1:]) if e is not None]
+        for entry in entries:
+            try:
+                self._apply_locked(entry["op"])
+            except (InputError, KeyError, TypeError):
+                # A torn last line after a crash, or an op the model now refuses: skip it and say so.
+                self.messages.append(f"skipped a journal entry that no longer applies: {entry.get('op')!r}")
+                continue
+            self.version += 1
+        self.restored = self.version
+        if self.restored:
+            self.messages.append(f"restored {self.restored} unsaved edit(s) from {journal.name}; save to keep them")
+        # Rewrite the journal as it was replayed, dropping any torn line.
+        self._start_journal(entries_from=entries)
+
+    def _start_journal(self, entries_from=()) -> None:
+        header = {"format": JOURNAL_FORMAT, "file": self.path.name, "base_sha256": self._disk_sha}
+        text = "".join(json.dumps(e, separators=(",", ":")) + "\n" for e in [header, *entries_from])
+        atomic_write_text(journal_path(self.path), text)
+
+    def _journal(self, op: dict) -> None:
+        with journal_path(self.path).open("a", encoding="utf-8") as handle:
+            start = handle.tell()
+            try:
+                handle.write(json.dumps({"version": self.version + 1, "op": op}, separators=(",", ":")) + "\n")
+                handle.flush()
+                os.fsync(handle.fileno())  # an acknowledged edit survives a crash of the machine too
+            except OSError:
+                handle.truncate(start)  # the edit is taken back, so its line must go too
+                raise
+
+    # ------------------------------------------------------------------ state
+    def _insert(self, relation, status: str) -> str:
+        rid = f"r{self._next}"
+        self._next += 1
+        self._records[rid] = {"relation": relation, "status": status, "was": relation.source.value}
+        self._order.append(rid)
+        return rid
+
+    def _snapshot(self) -> dict:
+        return {
+            "records": {k: dict(v) for k, v in self._records.items()},
+            "order": list(self._order),
+            "threaded": set(self._threaded),
+            "next": self._next,
+        }
+
+    def _restore(self, snap: dict) -> None:
+        self._records = {k: dict(v) for k, v in snap["records"].items()}
+        self._order = list(snap["order"])
+        self._threaded = set(snap["threaded"])
+        self._next = snap["next"]
+
+    def _record(self, rid) -> dict:
+        try:
+            return self._records[str(rid)]
+        except KeyError:
+            raise InputError(f"no relation with id {rid!r}; reload the page to see the current relations") from None
+
+    def _part(self, name) -> str:
+        self.assembly.part(str(name))  # UnknownPartError names close matches
+        return str(name)
+
+    def model(self) -> RelationalModel:
+        """The relations as edited: every relation not rejected, and the threaded parts."""
+        with self._lock:
+            relations = [self._records[r]["relation"] for r in self._order if self._records[r]["status"] != Status.REJECTED]
+            return RelationalModel(tuple(relations), frozenset(self._threaded), self._tolerances, self._units)
+
+    def state(self) -> dict:
+        """Everything the page shows, as JSON-ready data."""
+        with self._lock:
+            relations = []
+            for rid in self._order:
+                rec = self._records[rid]
+                r = rec["relation"]
+                item = relation_to_dict(r)
+                item.update(
+                    id=rid, status=rec["status"], original_source=rec["was"],
+                    uncertain=rec["was"] == RelationSource.LEARNED.value or r.confidence < UNCERTAIN_BELOW,
+                )
+                relations.append(item)
+            return {
+                "file": str(self.path),
+                "version": self.version,
+                "saved_version": self.saved_version,
+                "dirty": self.version != self.saved_version,
+                "restored": self.restored,
+                "messages": list(self.messages),
+                "threaded": sorted(self._threaded),
+                "relations": relations,
+                "can_undo": bool(self._undo),
+                "can_redo": bool(self._redo),
+            }
+
+    # ------------------------------------------------------------------ edits
+    def _check_version(self, base_version) -> None:
+        if base_version is None or int(base_version) != self.version:
+            raise EditConflictError(
+                f"these relations changed since your page loaded them (now version {self.version}, your page "
+                f"has {base_version}), probably in another tab; reload the page to see the changes, then redo your edit"
+            )
+
+    def apply(self, op: dict, base_version) -> dict:
+        """Apply one edit made on version `base_version` and journal it.
+
+        Parameters
+        ----------
+        op : dict
+            ``{"op": "confirm" | "reject" | "reopen", "id": "r3"}``,
+            ``{"op": "set_type", "id": "r3", "type": "screwed"}``,
+            ``{"op": "add", "part_a", "face_a", "part_b", "face_b"[, "type"]}``,
+            ``{"op": "threaded", "part": "bolt", "value": true}``, ``{"op": "undo"}``, ``{"op": "redo"}``.
+        base_version : int
+            The :attr:`version` the client saw.
+
+        Returns
+        -------
+        dict
+            The new :meth:`state`.
+
+        Raises
+        ------
+        EditConflictError
+            When `base_version` is not the current version.
+        InputError
+            For an unknown operation, relation id, part or type, or faces that cannot relate.
+        """
+        if not isinstance(op, dict):
+            raise InputError("an edit must be a JSON object with an 'op' field")
+        with self._lock:
+            self._check_version(base_version)
+            before, undo, redo = self._snapshot(), list(self._undo), list(self._redo)
+            resolved = self._apply_locked(op)
+            try:
+                self._journal(resolved)
+            except OSError:
+                # Not journaled means not safe: take the edit back so memory matches the journal.
+                self._restore(before)
+                self._undo, self._redo = undo, redo
+                raise
+            self.version += 1
+            return self.state()
+
+    def _apply_locked(self, op: dict) -> dict:
+        """Apply `op`; returns the op as journaled (an ``add`` carries the relation it made, undo/redo the state)."""
+        kind = op.get("op")
+        if kind in ("undo", "redo"):
+            source, target = (self._undo, self._redo) if kind == "undo" else (self._redo, self._undo)
+            if "state" in op:  # replaying the journal: the state is recorded
+                target.append(self._snapshot())
+                self._restore(_state_from_json(op["state"], self.assembly))
+                return op
+            if not source:
+                raise InputError(f"nothing to {kind}")
+            target.append(self._snapshot())
+            self._restore(source.pop())
+            return {"op": kind, "state": _state_to_json(self._snapshot())}
+        before = self._snapshot()
+        resolved = self._edit(kind, op)
+        self._undo.append(before)
+        self._redo.clear()
+        return resolved
+
+    def _edit(self, kind, op: dict) -> dict:
+        if kind in ("confirm", "reject", "reopen"):
+            rec = self._record(op.get("id"))
+            if kind == "confirm":
+                # A person checked it: it is now the user's relation, at full confidence.
+                rec["relation"] = replace(rec["relation"], source=RelationSource.USER, confidence=1.0)
+            rec["status"] = {"confirm": Status.CONFIRMED, "reject": Status.REJECTED, "reopen": Status.PENDING}[kind]
+            return {"op": kind, "id": str(op["id"])}
+        if kind == "set_type":
+            rec = self._record(op.get("id"))
+            try:
+                new_type = RelationType(op.get("type"))
+            except ValueError:
+                raise InputError(f"unknown relation type {op.get('type')!r}; use congruent, concentric or screwed") from None
+            rec["relation"] = replace(rec["relation"], type=new_type, source=RelationSource.USER, confidence=1.0)
+            rec["status"] = Status.CONFIRMED
+            return {"op": kind, "id": str(op["id"]), "type": new_type.value}
+        if kind == "threaded":
+            part = self._part(op.get("part"))
+            value = op.get("value")
+            if not isinstance(value, bool):
+                raise InputError(f"'value' must be true or false, got {value!r}")
+            (self._threaded.add if value else self._threaded.discard)(part)
+            return {"op": kind, "part": part, "value": value}
+        if kind == "add":
+            if "relation" in op:  # replaying the journal: the proposed relation is recorded
+                relation = relations_from_dict({"format": "glare.relations/1", "relations": [op["relation"]]},
+                                               self.assembly).relations[0]
+            else:
+                relation = self._propose(op).relation
+                if op.get("type") is not None:
+                    try:
+                        relation = replace(relation, type=RelationType(op["type"]))
+                    except ValueError:
+                        raise InputError(f"unknown relation type {op['type']!r}; use congruent, concentric or screwed") from None
+            rid = self._insert(relation, Status.CONFIRMED)
+            return {"op": "add", "id": rid, "relation": relation_to_dict(relation)}
+        raise InputError(
+            f"unknown edit {kind!r}; use confirm, reject, reopen, set_type, add, threaded, undo or redo"
+        )
+
+    def _propose(self, op: dict):
+        for key in ("part_a", "face_a", "part_b", "face_b"):
+            if key not in op:
+                raise InputError(f"adding a relation needs {key!r} (a picked face on each of two parts)")
+        try:
+            face_a, face_b = int(op["face_a"]), int(op["face_b"])
+        except (TypeError, ValueError):
+            raise InputError("'face_a' and 'face_b' must be face ids (integers)") from None
+        part_a = self.assembly.part(self._part(op["part_a"]))
+        part_b = self.assembly.part(self._part(op["part_b"]))
+        return propose_relation(part_a, face_a, part_b, face_b, threaded=self._threaded,
+                                tolerances=self._tolerances, units=self.assembly.units)
+
+    def propose(self, op: dict) -> dict:
+        """The relation two picked faces would make, without adding it (for the page to preview).
+
+        Returns
+        -------
+        dict
+            ``{"relation": <glare.relations/1 item>, "notes": [...]}``.
+        """
+        with self._lock:
+            proposal = self._propose(op)
+        return {"relation": relation_to_dict(proposal.relation), "notes": list(proposal.notes)}
+
+    # ------------------------------------------------------------------ saving
+    def save(self, base_version) -> dict:
+        """Write the edited relations to :attr:`path`: backup of the old file, atomic replace, new journal.
+
+        Raises
+        ------
+        EditConflictError
+            When `base_version` is stale, or the file on disk changed since this session
+            read or last wrote it (another annotator or program saved it).
+        """
+        with self._lock:
+            self._check_version(base_version)
+            on_disk = _disk_sha(self.path)
+            if on_disk != self._disk_sha:
+                raise EditConflictError(
+                    f"{self.path} was changed by another program or annotator since this page opened it; "
+                    "nothing was saved. Your edits are kept in the journal: copy what you need, then restart "
+                    "the annotator on the new file"
+                )
+            text = json.dumps(relations_to_dict(self.model()), indent=1) + "\n"
+            if on_disk is not None:
+                atomic_write_text(backup_path(self.path), self.path.read_text(encoding="utf-8"))
+            atomic_write_text(self.path, text)
+            self._disk_sha = _sha256(text.encode("utf-8"))
+            self.saved_version = self.version
+            self.restored = 0
+            self.messages = [m for m in self.messages if not m.startswith("restored ")]
+            self._start_journal()
+            return self.state()
+
+
+def _parse_line(line: str):
+    try:
+        value = json.loads(line)
+    except json.JSONDecodeError:
+        return None
+    return value if isinstance(value, dict) else None
+
+
+def _state_to_json(snap: dict) -> dict:
+    return {
+        "records": [[rid, rec["status"], rec["was"], relation_to_dict(rec["relation"])]
+                    for rid, rec in snap["records"].items()],
+        "order": snap["order"],
+        "threaded": sorted(snap["threaded"]),
+        "next": snap["next"],
+    }
+
+
+def _state_from_json(data: dict, assembly: Assembly) -> dict:
+    items = [row[3] for row in data["records"]]
+    model = relations_from_dict({"format": "glare.relations/1", "relations": items}, assembly, tolerances=TOLERANCES)
+    records = {row[0]: {"relation": r, "status": row[1], "was": row[2]} for row, r in zip(data["records"], model.relations)}
+    return {"records": records, "order": list(data["order"]), "threaded": set(data["threaded"]), "next": int(data["next"])}

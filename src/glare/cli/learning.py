@@ -1,0 +1,200 @@
+"""``glare dataset``, ``glare train``, ``glare evaluate-model``: the relation network.
+
+torch is imported only when one of these commands runs, so ``glare --help`` stays fast
+and works without the ``[learn]`` extra.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from . import command, console
+
+__all__: list[str] = []
+
+
+def _progress() -> Progress:
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                    TextColumn("{task.fields[info]}"), console=console, transient=False)
+
+
+@command
+def _add_dataset(sub) -> None:
+    p = sub.add_parser(
+        "dataset",
+        help="build a relation-segmentation dataset (labelled part-pair point clouds) from a generated corpus",
+        description=(
+            "Sample every related part pair of every assembly in SOURCE (folders with relations.json, as "
+            "`glare generate` writes them) into labelled point clouds: area-uniform plus sharp-edge points, "
+            "7 channels, relation-volume labels, 16 ISO 2768 shifts per pair, pairs merged with a neighbour, "
+            "and precomputed PointNet++ sampling indices. Writes .npz shards and dataset.json to -o, split "
+            "into train/val/test by assembly."
+        ),
+    )
+    p.add_argument("source", type=Path, help="corpus folder (one sub-folder per assembly with relations.json)")
+    p.add_argument("-o", "--output", type=Path, required=True, help="dataset folder to create")
+    p.add_argument("--points", type=int, default=1024, help="points per pair, half per part (default 1024)")
+    p.add_argument("--seed", type=int, default=0, help="seeds the split and the sampling (default 0)")
+    p.add_argument("--no-augment", action="store_true", help="leave out the 16 ISO 2768 variants per pair")
+    p.add_argument("--no-neighbours", action="store_true", help="leave out pairs merged with a neighbouring part")
+    p.add_argument("--max-pairs", type=int, default=None, help="at most this many related pairs per assembly")
+    p.set_defaults(func=_cmd_dataset)
+
+
+def _cmd_dataset(args) -> int:
+    from ..learning.data import SampleConfig, build_dataset
+
+    with _progress() as bar:
+        task = bar.add_task("sampling pairs", total=None, info="")
+
+        def report(done, total, name):
+            bar.update(task, completed=done, total=total, info=name)
+
+        info = build_dataset(args.source, args.output, config=SampleConfig(n_points=args.points), seed=args.seed,
+                             augment=not args.no_augment, neighbours=not args.no_neighbours,
+                             max_pairs=args.max_pairs, progress=report)
+    table = Table(title=f"dataset {args.output}")
+    for col in ("split", "assemblies", "samples", "points none/congruent/concentric/screwed"):
+        table.add_column(col)
+    for split, s in info["splits"].items():
+        table.add_row(split, str(len(s["assemblies"])), str(s["samples"]), " / ".join(map(str, s["point_counts"])))
+    console.print(table)
+    for line in info["skipped"]:
+        console.print(f"[yellow]skipped[/] {line}")
+    return 0
+
+
+@command
+def _add_train(sub) -> None:
+    p = sub.add_parser(
+        "train",
+        help="train the PointNet++ relation segmenter on a dataset (CPU or GPU), with checkpoints and resume",
+        description=(
+            "Train RelationSegmenter on DATA/train, scoring DATA/val after each epoch. The checkpoint -o is "
+            "rewritten after every epoch; running the same command again resumes from it (use --restart to "
+            "start over). The best validation epoch is kept inside the checkpoint."
+        ),
+    )
+    p.add_argument("--data", type=Path, required=True, help="dataset folder from `glare dataset`")
+    p.add_argument("-o", "--output", type=Path, required=True, help="checkpoint file to write (model.pt)")
+    p.add_argument("--epochs", type=int, default=20, help="total epochs (default 20)")
+    p.add_argument("--batch-size", type=int, default=16)
+    p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--widths", default="32,64,128", help="base width per set-abstraction level (default 32,64,128)")
+    p.add_argument("--cross-features", action="store_true",
+                   help="add distance to and normal alignment with the other part as 2 input channels")
+    p.add_argument("--max-time", type=float, default=None, help="stop after this many minutes (checkpoint kept)")
+    p.add_argument("--epoch-size", type=int, default=None,
+                   help="samples per epoch (random subset; default all): validation and checkpoint after each")
+    p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")
+    p.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's choice)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--restart", action="store_true", help="ignore an existing checkpoint at -o")
+    p.add_argument("--export", type=Path, default=None,
+                   help="also write the best validation weights alone (no optimiser state, not resumable) here")
+    p.set_defaults(func=_cmd_train)
+
+
+def _cmd_train(args) -> int:
+    from ..errors import InputError
+    from ..learning.data import PairDataset
+    from ..learning.train import RelationSegmenter
+
+    try:
+        widths = tuple(int(w) for w in args.widths.split(","))
+    except ValueError:
+        raise InputError(f"--widths must be comma-separated integers, got {args.widths!r}") from None
+    train, val = PairDataset(args.data, "train"), PairDataset(args.data, "val")
+    params = dict(widths=widths, cross_features=args.cross_features, epochs=args.epochs, batch_size=args.batch_size,
+                  lr=args.lr, device=args.device, threads=args.threads, seed=args.seed, epoch_size=args.epoch_size,
+                  max_time_s=None if args.max_time is None else 60.0 * args.max_time)
+    resume = args.output.is_file() and not args.restart
+    if resume:
+        seg = RelationSegmenter.load(args.output, device=args.device)
+        seg.epochs, seg.max_time_s, seg.threads = args.epochs, params["max_time_s"], args.threads
+        seg.epoch_size = args.epoch_size
+        console.print(f"resuming {args.output} at epoch {seg.epoch_} of {args.epochs}")
+    else:
+        seg = RelationSegmenter(**params)
+    console.print(f"{seg!r}: {len(train)} training samples, {len(val)} validation samples")
+    with _progress() as bar:
+        task = bar.add_task("training", total=None, info="")
+
+        def on_step(epoch, step, steps, loss):
+            bar.update(task, completed=step + 1, total=steps, description=f"epoch {epoch + 1}/{seg.epochs}",
+                       info=f"loss {loss:.3f}")
+
+        def on_epoch(model, record):
+            model.save(args.output)
+            val_text = f" val mIoU {record['val_miou']:.3f} acc {record['val_acc']:.3f}" if "val_miou" in record else ""
+            bar.console.print(f"epoch {record['epoch']}: loss {record['loss']:.3f} step {record['step_s']:.3f}s{val_text}")
+
+        seg.fit(train, validation=val, warm_start=resume, on_step=on_step, on_epoch=on_epoch)
+    console.print(f"saved {args.output} (epoch {seg.epoch_}, best val mIoU {seg.best_score_:.3f})")
+    if args.export:
+        seg.save(args.export, resumable=False)
+        console.print(f"exported the best weights to {args.export}")
+    return 0
+
+
+@command
+def _add_evaluate(sub) -> None:
+    p = sub.add_parser(
+        "evaluate-model",
+        help="point metrics (accuracy, class accuracy, IoU, mIoU) and relation accuracy of a trained model",
+        description=(
+            "Score a checkpoint on a dataset split like the paper's table 1: overall and average class "
+            "accuracy, IoU per class and their mean, over all samples and per tolerance class. With "
+            "--corpus, also extract relations of the split's assemblies and report relation accuracy per type."
+        ),
+    )
+    p.add_argument("--data", type=Path, required=True, help="dataset folder from `glare dataset`")
+    p.add_argument("--model", type=Path, default=None, help="checkpoint (default: the shipped model)")
+    p.add_argument("--split", default="test", choices=("train", "val", "test"))
+    p.add_argument("--last", action="store_true", help="use the last epoch's weights, not the best validation epoch's")
+    p.add_argument("--corpus", type=Path, default=None,
+                   help="corpus folder the dataset came from: adds relation accuracy on its split assemblies")
+    p.add_argument("--max-distance", type=float, default=1.0, help="origin threshold for relation accuracy (units)")
+    p.add_argument("--max-angle", type=float, default=5.0, help="direction threshold for relation accuracy (degrees)")
+    p.add_argument("--device", default="cpu")
+    p.add_argument("--json", type=Path, default=None, help="also write the metrics as JSON here")
+    p.set_defaults(func=_cmd_evaluate)
+
+
+def _cmd_evaluate(args) -> int:
+    from ..learning.data import CLASSES, PairDataset
+    from ..learning.predict import DEFAULT_MODEL, evaluate_relations
+    from ..learning.train import RelationSegmenter
+
+    path = args.model or DEFAULT_MODEL
+    seg = RelationSegmenter.load(path, device=args.device, best=not args.last)
+    data = PairDataset(args.data, args.split)
+    started = time.perf_counter()
+    metrics = seg.evaluate(data)
+    table = Table(title=f"{path} on {args.data} ({args.split}, {len(data)} samples)")
+    for col in ("subset", "avg class acc", "overall acc", "mIoU", *(f"IoU {c}" for c in CLASSES)):
+        table.add_column(col, justify="right")
+    for name, m in metrics.items():
+        table.add_row(name, *(f"{100 * x:.1f}" for x in (m["mean_class_acc"], m["overall_acc"], m["miou"], *m["iou"])))
+    console.print(table)
+    out = {"model": str(path), "data": str(args.data), "split": args.split, "points": metrics,
+           "seconds": time.perf_counter() - started}
+    if args.corpus is not None:
+        rel = evaluate_relations(seg, args.corpus, data.assemblies, max_distance=args.max_distance,
+                                 max_angle_deg=args.max_angle)
+        table = Table(title=f"relation accuracy on {len(rel['assemblies'])} {args.split} assemblies")
+        for col in ("type", "true", "predicted", "matched", "accuracy (recall)", "precision"):
+            table.add_column(col, justify="right")
+        for kind, r in rel["by_type"].items():
+            table.add_row(kind, str(r["truth"]), str(r["predicted"]), str(r["tp"]),
+                          f"{100 * r['recall']:.1f}", f"{100 * r['precision']:.1f}")
+        console.print(table)
+        out["relations"] = rel
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=1, default=str) + "\n", encoding="utf-8")
+    return 0

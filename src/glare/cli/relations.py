@@ -1,0 +1,76 @@
+"""``glare relations``: extract the relational assembly model and write ``glare.relations/1``."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+
+from rich.table import Table
+
+from . import command, console
+
+__all__: list[str] = []
+
+
+@command
+def _add_relations(sub) -> None:
+    p = sub.add_parser(
+        "relations",
+        help="find congruent, concentric and screwed relations between parts (tolerance-aware)",
+        description=(
+            "Load PATH (STEP file, mesh folder, ASAP folder or scene file), find the relations between its parts "
+            "geometrically (B-rep faces, or planar and cylindrical patches found on meshes), print them by part "
+            "pair and type, and write them as a glare.relations/1 file. Distances are accepted within the ISO "
+            "2768 deviation of each part's bounding-box diagonal in the chosen class."
+        ),
+    )
+    p.add_argument("path", type=Path, help="assembly: STEP file, folder of part meshes, or ASAP folder")
+    p.add_argument("-o", "--output", type=Path, default=Path("relations.json"),
+                   help="relations file to write (default relations.json)")
+    p.add_argument("--tolerance", default="m", choices=["f", "m", "c", "v"],
+                   help="ISO 2768-1 tolerance class: f fine, m medium (default), c coarse, v very coarse")
+    p.add_argument("--threaded", nargs="+", default=[], metavar="NAME",
+                   help="parts that carry a thread; their gripping concentric pairs become screwed")
+    p.add_argument("--no-detect-threads", action="store_true",
+                   help="do not suggest threaded parts from thread faces or fastener names")
+    p.add_argument("--png", type=Path, default=None, help="also draw the assembly with its relation regions")
+    p.set_defaults(func=_cmd_relations)
+
+
+def _table(model) -> Table:
+    rows: dict[tuple[str, str], dict[str, list]] = defaultdict(lambda: defaultdict(list))
+    for r in model.relations:
+        rows[tuple(sorted(r.parts))][r.type.value].append(r)
+    table = Table(title=f"{len(model)} relations between {len(rows)} part pairs")
+    for column in ("part a", "part b", "congruent", "concentric", "screwed", "confidence"):
+        table.add_column(column, justify="left" if column.startswith("part") else "right")
+    for (a, b), by_type in sorted(rows.items()):
+        confidence = min(r.confidence for rs in by_type.values() for r in rs)
+        counts = (len(by_type.get(t, ())) for t in ("congruent", "concentric", "screwed"))
+        table.add_row(a, b, *(str(n) if n else "" for n in counts), f"{confidence:.2f}")
+    return table
+
+
+def _cmd_relations(args) -> int:
+    from ..io import load_assembly, write_relations
+    from ..relations import extract_relations
+    from ..tolerances import TOLERANCES
+
+    with console.status(f"loading {args.path}"):
+        assembly = load_assembly(args.path)
+    with console.status(f"finding relations among {len(assembly)} parts"):
+        model = extract_relations(assembly, tolerances=TOLERANCES.with_class(args.tolerance),
+                                  threaded=args.threaded, detect_threads=not args.no_detect_threads)
+    console.print(_table(model))
+    counts = model.counts()
+    detected = sorted(model.threaded - set(args.threaded))
+    console.print(", ".join(f"{n} {t}" for t, n in counts.items())
+                  + (f"; threaded (detected, confirm with --threaded): {', '.join(detected)}" if detected else ""))
+    written = write_relations(model, args.output)
+    console.print(f"wrote {written}")
+    if args.png is not None:
+        from ..relations.plot import draw_relations
+
+        with console.status("drawing"):
+            console.print(f"wrote {draw_relations(assembly, model, args.png)}")
+    return 0

@@ -1,0 +1,288 @@
+"""Self-check of a generated assembly: what the generator writes must be true.
+
+- No two parts overlap: the manifold3d intersection volume of every pair whose boxes
+  (in the design frame) overlap stays within :data:`OVERLAP_VOLUME` (plus a relative part).
+- Every part touches the assembly, and the parts form one connected whole. Two parts touch
+  when a true relation between them has a measured contact (a planar overlap, a
+  zero-clearance fit), or else when their manifold3d gap is at most :data:`TOUCH_GAP`.
+- Every true relation has a contact: a planar overlap of positive area, an axial overlap
+  of positive length.
+- The true sequence is feasible: each part leaves along its direction without hitting a
+  part still in place (:func:`sweep_blockers`, a ray-based sweep).
+- An interlocked assembly's remaining parts are blocked along every tested direction.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import manifold3d
+import numpy as np
+import trimesh
+from trimesh.ray.ray_pyembree import RayMeshIntersector
+
+from .builder import Generated
+from .csg import to_manifold
+
+log = logging.getLogger(__name__)
+
+__all__ = ["CheckReport", "check_generated", "sweep_blockers", "OVERLAP_VOLUME", "TOUCH_GAP"]
+
+#: Intersection volume (mm³) still counted as touching: exact booleans of coincident faces
+#: leave slivers of float rounding, far below this.
+OVERLAP_VOLUME = 1e-3
+#: Largest gap (mm) that counts as touching. A zero-clearance fit is tessellated with a gap of
+#: about r (pi / n)^2 (csg), below 0.03 mm for every radius the families use.
+TOUCH_GAP = 0.05
+#: Inward offset (mm) of the sweep's ray origins, so that resting contacts do not block.
+_SWEEP_INSET = 2e-3
+#: How far ahead of its inset origin each sweep ray starts (mm).
+_SWEEP_LEAD = 2e-2
+#: Rays that must hit for a part to block: one or two rays of thousands that meet an
+#: obstacle are a ray grazing the edge of a face the part slides along exactly (a dovetail's
+#: flank at its exit), at the limit of embree's float32 arithmetic.
+_SWEEP_MIN_HITS = 3
+#: Surface samples per part for the sweep, besides its vertices.
+_SWEEP_SAMPLES = 1500
+
+
+@dataclass
+class CheckReport:
+    """What the self-check found; `ok` when nothing."""
+
+    overlaps: list = field(default_factory=list)      # (a, b, volume mm³)
+    floating: list = field(default_factory=list)      # parts touching nothing
+    components: int = 1                               # connected groups of touching parts
+    empty_relations: list = field(default_factory=list)  # (index, parts, why)
+    blocked_steps: list = field(default_factory=list)  # (step index, part, blockers)
+    free_remaining: list = field(default_factory=list)  # interlocked parts that could leave
+    validate: str = "skipped"  # glare.planning.validate: valid, invalid, error, or skipped before it exists
+
+    @property
+    def ok(self) -> bool:
+        """Nothing found by the generator's own checks. The planner's verdict (`validate`) is
+        reported beside it, not part of it: a false alarm there must not shape the corpus."""
+        return not (self.overlaps or self.floating or self.components != 1 or self.empty_relations
+                    or self.blocked_steps or self.free_remaining)
+
+    def summary(self) -> str:
+        items = []
+        if self.overlaps:
+            items.append("overlaps " + ", ".join(f"{a}/{b} {v:.3g} mm3" for a, b, v in self.overlaps[:5]))
+        if self.floating:
+            items.append("floating " + ", ".join(self.floating[:5]))
+        if self.components != 1:
+            items.append(f"{self.components} separate groups of parts")
+        if self.empty_relations:
+            items.append("relations without contact " + ", ".join(f"{i} {p}" for i, p, _ in self.empty_relations[:5]))
+        if self.blocked_steps:
+            items.append("blocked steps " + ", ".join(f"{i} {p} by {b[:3]}" for i, p, b in self.blocked_steps[:5]))
+        if self.free_remaining:
+            items.append("interlocked parts that can leave " + ", ".join(self.free_remaining[:5]))
+        text = "; ".join(items) or "ok"
+        if self.validate == "invalid":
+            text += " (glare.planning.validate rejects the true sequence)"
+        return text
+
+
+def _boxes(gen: Generated) -> np.ndarray:
+    """(n, 2, 3) bounds of each part in the design frame, where most contacts are axis-aligned."""
+    out = []
+    for n in gen.names:
+        local = gen.meshes[n][0] @ gen.rotation
+        out.append([local.min(axis=0), local.max(axis=0)])
+    return np.array(out)
+
+
+def _near_pairs(boxes: np.ndarray, pad: float) -> np.ndarray:
+    """(k, 2) index pairs i < j whose boxes, grown by `pad`, meet."""
+    lo, hi = boxes[:, 0] - pad, boxes[:, 1] + pad
+    meet = np.all(lo[:, None] <= hi[None], axis=2) & np.all(lo[None] <= hi[:, None], axis=2)
+    return np.argwhere(np.triu(meet, k=1))
+
+
+def _components(n: int, edges) -> int:
+    parent = list(range(n))
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for i, j in edges:
+        parent[find(i)] = find(j)
+    return len({find(i) for i in range(n)})
+
+
+def check_generated(gen: Generated, *, sweep: bool = True, validate: bool = True) -> CheckReport:
+    """Run every self-check on `gen` (see the module docstring)."""
+    report = CheckReport()
+    names = gen.names
+    index = {n: k for k, n in enumerate(names)}
+    solids = [to_manifold(p.shape) for p in gen.parts]
+    boxes = _boxes(gen)
+    touching = set()
+    for k, r in enumerate(gen.relations.relations):
+        if r.region is None or r.region.area <= 0.0:
+            report.empty_relations.append((k, r.parts, "no overlap"))
+        elif r.type.value == "congruent" or r.clearance <= 0.0:
+            # a measured planar overlap or a zero-clearance fit: the pair touches
+            touching.add(tuple(sorted((index[r.parts[0]], index[r.parts[1]]))))
+    # Boxes that only share a face (thickness below the touch gap) cannot hold a volume overlap.
+    pairs = _near_pairs(boxes, -TOUCH_GAP)
+    for i in np.unique(pairs[:, 0]) if len(pairs) else ():
+        others = pairs[pairs[:, 0] == i, 1]
+        if len(others) > 3:
+            # one part against many (a base plate): test against their union first
+            union = manifold3d.Manifold.batch_boolean([solids[j] for j in others], manifold3d.OpType.Add)
+            common = manifold3d.Manifold.batch_boolean([solids[i], union], manifold3d.OpType.Intersect)
+            if common.volume() <= OVERLAP_VOLUME:
+                continue
+        for j in others:
+            common = manifold3d.Manifold.batch_boolean([solids[i], solids[j]], manifold3d.OpType.Intersect)
+            volume = common.volume()
+            if volume > OVERLAP_VOLUME + 1e-6 * min(solids[i].volume(), solids[j].volume()):
+                report.overlaps.append((names[i], names[int(j)], float(volume)))
+                touching.add((int(i), int(j)))
+    if len(names) > 1:
+        touched = {k for pair in touching for k in pair}
+        lonely = [k for k in range(len(names)) if k not in touched]
+        if lonely:
+            # parts no true relation connects: measure their gaps to the neighbours
+            for i, j in _near_pairs(boxes, TOUCH_GAP):
+                if (i in lonely or j in lonely) and solids[i].min_gap(solids[j], 2 * TOUCH_GAP) <= TOUCH_GAP:
+                    touching.add((int(i), int(j)))
+            touched = {k for pair in touching for k in pair}
+        report.floating = [names[k] for k in range(len(names)) if k not in touched]
+        report.components = _components(len(names), touching)
+    if sweep:
+        _check_sequence(gen, report)
+    if validate and gen.translational:
+        report.validate = _planner_validate(gen)
+    return report
+
+
+# --------------------------------------------------------------------------- sweep
+
+
+def _inset_samples(vertices: np.ndarray, triangles: np.ndarray, count: int, rng) -> np.ndarray:
+    """Vertices and area-weighted surface samples, moved `_SWEEP_INSET` into the solid: (k, 3)."""
+    mesh = trimesh.Trimesh(vertices, triangles, process=False, validate=False)
+    corners = vertices[triangles]
+    areas = mesh.area_faces
+    pick = np.searchsorted(np.cumsum(areas), rng.uniform(0, areas.sum(), count))
+    pick = np.minimum(pick, len(triangles) - 1)
+    u, v = rng.uniform(size=(2, count))
+    flip = u + v > 1
+    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+    c = corners[pick]
+    samples = c[:, 0] + u[:, None] * (c[:, 1] - c[:, 0]) + v[:, None] * (c[:, 2] - c[:, 0])
+    # A vertex normal is an average: moved along it, a corner may stay almost on one of its
+    # faces, and a ray along that face grazes the neighbour; vertices go ten times deeper.
+    return np.concatenate([vertices - mesh.vertex_normals * (10 * _SWEEP_INSET),
+                           samples - mesh.face_normals[pick] * _SWEEP_INSET])
+
+
+class _SweepCache:
+    """Inset samples and embree scenes of each part, built once per check."""
+
+    def __init__(self, gen: Generated, rng) -> None:
+        self.gen, self.rng = gen, rng
+        self._points: dict[str, np.ndarray] = {}
+        self._scenes: dict[str, RayMeshIntersector] = {}
+
+    def points(self, name: str) -> np.ndarray:
+        if name not in self._points:
+            self._points[name] = _inset_samples(*self.gen.meshes[name], _SWEEP_SAMPLES, self.rng)
+        return self._points[name]
+
+    def hits(self, points: np.ndarray, direction: np.ndarray, name: str) -> bool:
+        """Does any ray from `points` along `direction` hit part `name`?"""
+        if name not in self._scenes:
+            v, f = self.gen.meshes[name]
+            self._scenes[name] = RayMeshIntersector(trimesh.Trimesh(v, f, process=False, validate=False))
+        # Start a little ahead: a ray grazing an edge of a part it slides along reports a hit
+        # at the start, while a face in the way is still hit (or the start lies inside it).
+        origins = points + direction * _SWEEP_LEAD
+        hit = self._scenes[name].intersects_any(origins, np.broadcast_to(direction, points.shape))
+        return int(hit.sum()) >= _SWEEP_MIN_HITS
+
+
+def sweep_blockers(gen: Generated, part: str, direction, present, *, rng=None, cache: _SweepCache | None = None,
+                   first: bool = False) -> list[str]:
+    """Parts of `present` that `part` would hit when translated along `direction` to infinity.
+
+    Rays go from points just inside `part` along `direction` against each candidate, and
+    from points just inside each candidate along the opposite direction against `part`,
+    so that a corner of either one in the other's way is found. Resting contacts do not
+    block (the origins are inset). With `first`, stops at the first blocker.
+    """
+    cache = cache or _SweepCache(gen, np.random.default_rng(0) if rng is None else rng)
+    d = np.asarray(direction, dtype=np.float64)
+    d = d / np.linalg.norm(d)
+    frame = np.linalg.svd(d[None])[2][1:]  # (2, 3) orthonormal complement of d
+    v = gen.meshes[part][0]
+    own_flat, own_along = v @ frame.T, v @ d
+    lo, hi = own_flat.min(axis=0) - 1e-6, own_flat.max(axis=0) + 1e-6
+    blockers = []
+    for other in present:
+        if other == part:
+            continue
+        ov = gen.meshes[other][0]
+        flat = ov @ frame.T
+        # Only a part whose shadow on the plane normal to d meets ours and that lies ahead can block.
+        if np.any(flat.min(axis=0) > hi) or np.any(flat.max(axis=0) < lo) or (ov @ d).max() <= own_along.min() + 1e-9:
+            continue
+        if cache.hits(cache.points(part), d, other) or cache.hits(cache.points(other), -d, part):
+            blockers.append(other)
+            if first:
+                break
+    return blockers
+
+
+def _check_sequence(gen: Generated, report: CheckReport) -> None:
+    rng = np.random.default_rng(gen.seed)
+    cache = _SweepCache(gen, rng)
+    present = list(gen.names)
+    for k, step in enumerate(gen.sequence):
+        present.remove(step.part)
+        blockers = sweep_blockers(gen, step.part, step.direction, present, cache=cache)
+        if blockers:
+            report.blocked_steps.append((k, step.part, blockers))
+    if gen.translational:
+        if len(present) > 1:
+            report.blocked_steps.append((len(gen.sequence), present[0], ["sequence leaves parts " + ", ".join(present)]))
+        return
+    # Interlocked: every remaining part must be stuck along many directions, others in place.
+    directions = _test_directions(rng)
+    for part in gen.remaining:
+        for d in directions:
+            if not sweep_blockers(gen, part, d, present, cache=cache, first=True):
+                report.free_remaining.append(part)
+                break
+
+
+def _test_directions(rng) -> np.ndarray:
+    grid = np.array([(x, y, z) for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1) if (x, y, z) != (0, 0, 0)],
+                    dtype=np.float64)
+    extra = rng.normal(size=(34, 3))
+    out = np.concatenate([grid, extra])
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+
+def _planner_validate(gen: Generated) -> str:
+    """``valid``/``invalid`` from :func:`glare.planning.validate`, ``skipped`` until it exists."""
+    try:
+        from ..planning import validate  # noqa: PLC0415 - the planner lands in parallel
+    except ImportError:
+        return "skipped"
+    from .truth import truth_plan
+
+    try:
+        report = validate(gen.assembly(), truth_plan(gen))
+    except Exception as exc:  # noqa: BLE001 - the planner is another helper's code; report, do not crash
+        log.warning("glare.planning.validate failed on %s: %r", gen.name, exc)
+        return "error"
+    return "valid" if report.valid else "invalid"

@@ -1,0 +1,551 @@
+"""STEP assemblies through OCP's XCAF reader: names, nested placements, B-rep faces, meshes.
+
+Each solid of each placed instance becomes one :class:`~glare.model.Part` in the world frame.
+Names come from the XCAF labels: the instance name when the file gives one, else the name
+of the referred shape. A shape placed several times gives ``bolt``, ``bolt#2``, ...; a leaf
+shape that holds several solids gives ``name``, ``name_s1``, ``name_s2``, ... (the names
+FreeCAD-APLAN's per-part meshes use).
+
+Every distinct shape is tessellated once, in its own frame, and each instance moves a copy of
+the arrays with its placement, so a screw used forty times is meshed once.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepBndLib import BRepBndLib
+from OCP.BRepMesh import BRepMesh_IncrementalMesh
+from OCP.IMeshTools import IMeshTools_Parameters
+from OCP.BRepTools import BRepTools
+from OCP.Bnd import Bnd_Box
+from OCP.GeomAbs import GeomAbs_SurfaceType
+from OCP.IFSelect import IFSelect_ReturnStatus
+from OCP.Message import Message
+from OCP.STEPCAFControl import STEPCAFControl_Reader, STEPCAFControl_Writer
+from OCP.STEPControl import STEPControl_StepModelType
+from OCP.TCollection import TCollection_AsciiString, TCollection_ExtendedString
+from OCP.TDataStd import TDataStd_Name
+from OCP.TDF import TDF_Label, TDF_Tool
+from OCP.TDocStd import TDocStd_Document
+from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED, TopAbs_SHELL, TopAbs_SOLID
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopLoc import TopLoc_Location
+from OCP.TopoDS import TopoDS, TopoDS_Shape
+from OCP.XCAFDoc import XCAFDoc_DocumentTool, XCAFDoc_ShapeTool
+from OCP.collections import Sequence_TDF_Label
+
+from ..errors import CorruptCadError, DuplicatePartError, EmptyAssemblyError, InputError, MissingPathError
+from ..model.assembly import Assembly, Face, Part, SurfaceType
+
+__all__ = ["read_step", "write_step", "shape_to_part", "STEP_SUFFIXES"]
+
+log = logging.getLogger(__name__)
+
+STEP_SUFFIXES = (".step", ".stp")
+
+_SURFACE_TYPES = {
+    GeomAbs_SurfaceType.GeomAbs_Plane: SurfaceType.PLANE,
+    GeomAbs_SurfaceType.GeomAbs_Cylinder: SurfaceType.CYLINDER,
+    GeomAbs_SurfaceType.GeomAbs_Cone: SurfaceType.CONE,
+    GeomAbs_SurfaceType.GeomAbs_Sphere: SurfaceType.SPHERE,
+    GeomAbs_SurfaceType.GeomAbs_Torus: SurfaceType.TORUS,
+    GeomAbs_SurfaceType.GeomAbs_BSplineSurface: SurfaceType.BSPLINE,
+    GeomAbs_SurfaceType.GeomAbs_BezierSurface: SurfaceType.BSPLINE,
+}
+
+# Interior deflection of a face's mesh, relative to the edge deflection. Edges (which decide
+# planes, cylinders and cones, whose interiors are flat or ruled) keep the requested deflection;
+# only the interior of doubly curved faces is checked more loosely. With OCCT's default (1.0)
+# two gear-like solids of FreeCAD-APLAN's 003 clutch took 20-30 s each to mesh (a near-flat
+# cone bounded by 88 B-spline edges); at 2.5 the whole clutch meshes in about 3 s with as many
+# triangles, and the truck is unchanged.
+_INTERIOR_DEFLECTION = 2.5
+
+_quiet = False
+
+
+def _silence_occt() -> None:
+    """OCCT's default messenger prints parser chatter to stdout; a library must not print."""
+    global _quiet
+    if _quiet:
+        return
+    Message.DefaultMessenger_s().ChangePrinters().Clear()
+    _quiet = True
+
+
+@dataclass(frozen=True, slots=True)
+class _Tessellation:
+    """One solid meshed in its own (prototype) frame.
+
+    vertices (n, 3) float, triangles (m, 3) int, face_ids (m,) int, faces: list of dicts with
+    the :class:`Face` fields (origin/direction in the same frame).
+    """
+
+    vertices: np.ndarray
+    triangles: np.ndarray
+    face_ids: np.ndarray
+    faces: list
+
+
+def _matrix(location: TopLoc_Location) -> np.ndarray:
+    """(4, 4) float homogeneous matrix of an OCCT location."""
+    trsf = location.Transformation()
+    out = np.eye(4)
+    for r in range(3):
+        for c in range(4):
+            out[r, c] = trsf.Value(r + 1, c + 1)
+    return out
+
+
+def _label_name(label: TDF_Label) -> str:
+    attr = TDataStd_Name()
+    if label.FindAttribute(TDataStd_Name.GetID_s(), attr):
+        return TCollection_AsciiString(attr.Get()).ToCString().strip()
+    return ""
+
+
+def _diagonal(shape: TopoDS_Shape) -> float:
+    box = Bnd_Box()
+    BRepBndLib.Add_s(shape, box)
+    if box.IsVoid():
+        return 0.0
+    lo, hi = box.CornerMin(), box.CornerMax()
+    return lo.Distance(hi)
+
+
+def _face_triangles(face):
+    """Nodes (k, 3) and triangles (t, 3) of one meshed face, in the solid's frame, outward winding."""
+    loc = TopLoc_Location()
+    tri = BRep_Tool.Triangulation_s(face, loc)
+    if tri is None or tri.NbTriangles() == 0:
+        return None, None
+    n = tri.NbNodes()
+    nodes = np.empty((n, 3))
+    for i in range(n):
+        p = tri.Node(i + 1)
+        nodes[i] = (p.X(), p.Y(), p.Z())
+    m = tri.NbTriangles()
+    tris = np.empty((m, 3), dtype=np.int64)
+    for i in range(m):
+        tris[i] = tri.Triangle(i + 1).Get()
+    tris -= 1
+    if not loc.IsIdentity():
+        mat = _matrix(loc)
+        nodes = nodes @ mat[:3, :3].T + mat[:3, 3]
+    # OCCT winds triangles along the surface's parametric normal; a reversed face's material
+    # lies on the other side, so its triangles are flipped to keep normals pointing out.
+    if face.Orientation() == TopAbs_REVERSED:
+        tris = tris[:, ::-1]
+    return nodes, tris
+
+
+def _classify(face, nodes: np.ndarray | None, tris: np.ndarray | None) -> dict:
+    """Surface type and parameters of one face (solid frame), with area and centroid from its mesh."""
+    if nodes is not None:
+        a, b, c = nodes[tris[:, 0]], nodes[tris[:, 1]], nodes[tris[:, 2]]
+        cross = np.cross(b - a, c - a)
+        areas = 0.5 * np.linalg.norm(cross, axis=1)
+        area = float(areas.sum())
+        centroid = (areas[:, None] * (a + b + c) / 3.0).sum(axis=0) / area if area > 0 else nodes.mean(axis=0)
+    else:
+        area, centroid = 0.0, np.zeros(3)
+    reversed_ = face.Orientation() == TopAbs_REVERSED
+    surface = BRepAdaptor_Surface(face, True)
+    kind = _SURFACE_TYPES.get(surface.GetType(), SurfaceType.OTHER)
+    out = {"surface": kind, "area": area, "origin": centroid, "direction": np.zeros(3)}
+
+    def axis(ax3):
+        loc, d = ax3.Location(), ax3.Direction()
+        return np.array([loc.X(), loc.Y(), loc.Z()]), np.array([d.X(), d.Y(), d.Z()])
+
+    # The parametric normal of elementary surfaces is the main axis (plane) or points away
+    # from it (cylinder, cone, sphere) when their frame is right-handed; a left-handed frame
+    # or a reversed face flips it. `outward` is whether the material's outward normal agrees.
+    if kind is SurfaceType.PLANE:
+        ax3 = surface.Plane().Position()
+        point, normal = axis(ax3)
+        if ax3.Direct() == reversed_:
+            normal = -normal
+        out["direction"] = normal
+        out["origin"] = centroid - normal * float((centroid - point) @ normal) if nodes is not None else point
+    elif kind in (SurfaceType.CYLINDER, SurfaceType.CONE):
+        geom = surface.Cylinder() if kind is SurfaceType.CYLINDER else surface.Cone()
+        ax3 = geom.Position()
+        point, direction = axis(ax3)
+        height = float((centroid - point) @ direction) if nodes is not None else 0.0
+        out["origin"] = point + height * direction
+        out["direction"] = direction
+        if kind is SurfaceType.CYLINDER:
+            out["radius"] = float(geom.Radius())
+        else:
+            out["radius"] = float(geom.RefRadius() + height * math.tan(geom.SemiAngle()))
+        out["is_hole"] = bool(ax3.Direct() == reversed_)
+    elif kind is SurfaceType.SPHERE:
+        geom = surface.Sphere()
+        out["origin"], _ = axis(geom.Position())
+        out["radius"] = float(geom.Radius())
+    elif kind is SurfaceType.TORUS:
+        geom = surface.Torus()
+        out["origin"], out["direction"] = axis(geom.Position())
+        out["radius"] = float(geom.MajorRadius())
+    elif kind in (SurfaceType.BSPLINE, SurfaceType.OTHER):
+        out["helical"] = _looks_helical(face, surface)
+    return out
+
+
+def _looks_helical(face, surface: BRepAdaptor_Surface) -> bool:
+    """Whether a free-form face looks like a modelled thread (a sweep along a helix).
+
+    Along one of its parameter directions a thread flank winds around its axis several times.
+    Sample the two middle iso-lines of the face's parameter box (64 points each) and unwrap
+    their angle about each principal axis of the samples; more than 1.25 turns is a helix. A
+    surface that closes on itself once (a loft, a revolved profile) winds exactly one turn.
+    The test errs towards False (a thread of less than 1.25 turns is not flagged).
+    """
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    t = np.linspace(0.0, 1.0, 64)
+    lines = (
+        [(u0 + x * (u1 - u0), 0.5 * (v0 + v1)) for x in t],
+        [(0.5 * (u0 + u1), v0 + x * (v1 - v0)) for x in t],
+    )
+    for line in lines:
+        points = np.array([(p.X(), p.Y(), p.Z()) for p in (surface.Value(u, v) for u, v in line)])
+        centred = points - points.mean(axis=0)
+        _, _, axes = np.linalg.svd(centred, full_matrices=False)
+        for axis in axes:
+            e1 = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+            e1 /= np.linalg.norm(e1)
+            e2 = np.cross(axis, e1)
+            angle = np.unwrap(np.arctan2(centred @ e2, centred @ e1))
+            if abs(angle[-1] - angle[0]) > 2.5 * np.pi:
+                return True
+    return False
+
+
+def _tessellate(solid: TopoDS_Shape, deflection: float, angular_deflection: float) -> _Tessellation:
+    diagonal = _diagonal(solid)
+    params = IMeshTools_Parameters()
+    params.Deflection = max(deflection * diagonal, 1e-6)
+    params.DeflectionInterior = _INTERIOR_DEFLECTION * params.Deflection
+    params.Angle = angular_deflection
+    params.Relative = False
+    BRepMesh_IncrementalMesh(solid, params)
+    all_nodes, all_tris, all_ids, faces = [], [], [], []
+    offset = 0
+    explorer = TopExp_Explorer(solid, TopAbs_FACE)
+    index = 0
+    while explorer.More():
+        face = TopoDS.Face(explorer.Current())
+        nodes, tris = _face_triangles(face)
+        params = _classify(face, nodes, tris)
+        if nodes is not None:
+            all_nodes.append(nodes)
+            all_tris.append(tris + offset)
+            all_ids.append(np.full(len(tris), index, np.int64))
+            offset += len(nodes)
+        params["index"] = index
+        faces.append(params)
+        index += 1
+        explorer.Next()
+    if not all_tris:
+        for params in faces:
+            params["triangles"] = (0, 0)
+        return _Tessellation(np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros(0, np.int64), faces)
+    vertices, triangles, face_ids = _weld(
+        np.concatenate(all_nodes), np.concatenate(all_tris), np.concatenate(all_ids), diagonal
+    )
+    # Welding can collapse sliver triangles; recompute each face's range from the sorted ids.
+    bounds = np.searchsorted(face_ids, np.arange(len(faces) + 1))
+    for params, lo, hi in zip(faces, bounds[:-1], bounds[1:]):
+        params["triangles"] = (int(lo), int(hi))
+    return _Tessellation(vertices, triangles, face_ids, faces)
+
+
+def _weld(vertices: np.ndarray, triangles: np.ndarray, face_ids: np.ndarray, diagonal: float):
+    """Merge the copies of edge nodes that every face triangulation holds, so the solid's
+    mesh is closed (watertight) where its B-rep is; drop triangles that become degenerate.
+
+    Nodes closer than 1e-7 of the diagonal (far below the chordal deflection) are one node.
+    """
+    quantum = max(diagonal, 1.0) * 1e-7
+    keys = np.round(vertices / quantum).astype(np.int64)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    triangles = inverse.reshape(-1)[triangles]
+    keep = (
+        (triangles[:, 0] != triangles[:, 1])
+        & (triangles[:, 1] != triangles[:, 2])
+        & (triangles[:, 0] != triangles[:, 2])
+    )
+    return vertices[first], triangles[keep], face_ids[keep]
+
+
+def _place(mesh: _Tessellation, matrix: np.ndarray, name: str, source: str) -> Part:
+    rotation, offset = matrix[:3, :3], matrix[:3, 3]
+    faces = []
+    for f in mesh.faces:
+        f = dict(f)
+        f["origin"] = rotation @ f["origin"] + offset
+        f["direction"] = rotation @ f["direction"]
+        faces.append(Face(**f))
+    return Part(
+        name=name,
+        vertices=mesh.vertices @ rotation.T + offset,
+        triangles=mesh.triangles,
+        face_ids=mesh.face_ids,
+        faces=tuple(faces),
+        source=source,
+    )
+
+
+def shape_to_part(shape: TopoDS_Shape, name: str, *, deflection: float = 0.002,
+                  angular_deflection: float = 0.3, source: str = "") -> Part:
+    """Tessellate and classify one OCP solid (in its own placement) as a :class:`Part`.
+
+    Parameters
+    ----------
+    shape : TopoDS_Shape
+        A solid (or any shape; all its faces are used).
+    name : str
+    deflection : float
+        Chordal deflection as a fraction of the shape's bounding-box diagonal.
+    angular_deflection : float
+        Angular deflection in radians.
+    """
+    mesh = _tessellate(shape, deflection, angular_deflection)
+    if len(mesh.triangles) == 0:
+        raise EmptyAssemblyError(f"shape {name!r} gave no triangles when meshed; it has no faces with area")
+    return _place(mesh, np.eye(4), name, source)
+
+
+def _solids(shape: TopoDS_Shape) -> list[TopoDS_Shape]:
+    out = []
+    explorer = TopExp_Explorer(shape, TopAbs_SOLID)
+    while explorer.More():
+        out.append(explorer.Current())
+        explorer.Next()
+    return out
+
+
+def _count(shape: TopoDS_Shape, kind) -> int:
+    n = 0
+    explorer = TopExp_Explorer(shape, kind)
+    while explorer.More():
+        n += 1
+        explorer.Next()
+    return n
+
+
+def _load_failures(reader: STEPCAFControl_Reader) -> tuple[int, str] | None:
+    """(count, first message) of the parser's load failures, or None when there are none."""
+    checks = reader.Reader().WS().ModelCheckList(False)
+    if checks.IsEmpty(True):
+        return None
+    count, first = 0, ""
+    checks.Start()
+    while checks.More():
+        check = checks.Value()
+        if check.NbFails() and not first:
+            first = check.CFail(1)
+        count += check.NbFails()
+        checks.Next()
+    return count, first
+
+
+def _unique(name: str, used: dict[str, int]) -> str:
+    """``bolt``, then ``bolt#2``, ``bolt#3``..., skipping names already taken."""
+    if name not in used:
+        used[name] = 1
+        return name
+    k = used[name]
+    while True:
+        k += 1
+        candidate = f"{name}#{k}"
+        if candidate not in used:
+            used[name] = k
+            used[candidate] = 1
+            return candidate
+
+
+def read_step(path, *, deflection: float = 0.002, angular_deflection: float = 0.3) -> Assembly:
+    """Read a STEP assembly: one part per solid per placed instance, in the world frame (mm).
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.step``/``.stp`` file.
+    deflection : float
+        Chordal deflection of the tessellation as a fraction of each solid's bounding-box
+        diagonal (0.002 = 0.2 %); the interiors of doubly curved faces use 2.5 times that.
+    angular_deflection : float
+        Angular deflection of the tessellation, radians.
+
+    Returns
+    -------
+    Assembly
+        Parts in the file's order, each with its mesh, face ids and classified B-rep faces.
+
+    Raises
+    ------
+    MissingPathError
+        If `path` does not exist.
+    CorruptCadError
+        If the file cannot be parsed or transferred (corrupt, truncated, not STEP).
+    EmptyAssemblyError
+        If the file holds no solid.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise MissingPathError(f"STEP file {path} does not exist; check the path")
+    if not deflection > 0 or not angular_deflection > 0:
+        raise InputError(
+            f"deflection and angular_deflection must be positive, got {deflection} and {angular_deflection}"
+        )
+    _silence_occt()
+    doc = TDocStd_Document(TCollection_ExtendedString("XCAF"))
+    shape_tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
+    reader = STEPCAFControl_Reader()
+    reader.SetNameMode(True)
+    reader.SetColorMode(False)
+    reader.SetLayerMode(False)
+    status = reader.ReadFile(str(path))
+    if status != IFSelect_ReturnStatus.IFSelect_RetDone:
+        raise CorruptCadError(
+            f"{path} could not be read as STEP (reader status {status.name}); the file is corrupt, "
+            "truncated or not a STEP file: export it again from the CAD tool"
+        )
+    # A file cut at an entity boundary and closed again parses, but its references dangle;
+    # OCCT records that as load failures, which a well-formed file never has.
+    fails = _load_failures(reader)
+    if fails:
+        raise CorruptCadError(
+            f"{path} has {fails[0]} broken entity reference(s) (first: {fails[1]}); the file is truncated or "
+            "corrupt: export it again from the CAD tool"
+        )
+    if reader.Reader().NbRootsForTransfer() == 0:
+        raise EmptyAssemblyError(f"{path} holds no shapes to transfer (no product or representation); it has no solids")
+    if not reader.Transfer(doc):
+        raise CorruptCadError(f"{path} was parsed but its shapes could not be transferred; the file is corrupt or truncated")
+
+    free = Sequence_TDF_Label()
+    shape_tool.GetFreeShapes(free)
+    cache: dict[tuple[str, int], _Tessellation] = {}
+    used: dict[str, int] = {}
+    parts: list[Part] = []
+    skipped = 0
+
+    def visit(label: TDF_Label, parent: np.ndarray, trail: str) -> None:
+        nonlocal skipped
+        ref = label
+        if XCAFDoc_ShapeTool.IsReference_s(label):
+            ref = TDF_Label()
+            XCAFDoc_ShapeTool.GetReferredShape_s(label, ref)
+        local = _matrix(XCAFDoc_ShapeTool.GetLocation_s(label)) if XCAFDoc_ShapeTool.IsComponent_s(label) else np.eye(4)
+        world = parent @ local
+        # Instance labels often hold generated names ("bolt:1", "=>[0:1:1:2]"); the referred
+        # shape's (product's) name is the stable one, repeated instances get "#k".
+        base = _label_name(ref) or _label_name(label) or f"part{len(parts)}"
+        if XCAFDoc_ShapeTool.IsAssembly_s(ref):
+            children = Sequence_TDF_Label()
+            XCAFDoc_ShapeTool.GetComponents_s(ref, children)
+            for i in range(1, children.Length() + 1):
+                visit(children.Value(i), world, f"{trail}/{base}")
+            return
+        shape = XCAFDoc_ShapeTool.GetShape_s(ref)
+        # The shape stored on the referred label may carry its own placement.
+        shape_matrix = _matrix(shape.Location())
+        shape_bare = shape.Located(TopLoc_Location())
+        solids = _solids(shape_bare)
+        if not solids:
+            skipped += 1
+            log.warning("%s: %s has no solid (%d shells); skipped", path, base, _count(shape_bare, TopAbs_SHELL))
+            return
+        entry = TCollection_AsciiString()
+        TDF_Tool.Entry_s(ref, entry)
+        key_base = entry.ToCString()
+        for k, solid in enumerate(solids):
+            key = (key_base, k)
+            if key not in cache:
+                cache[key] = _tessellate(solid, deflection, angular_deflection)
+            mesh = cache[key]
+            part_name = _unique(base if k == 0 else f"{base}_s{k}", used)
+            if len(mesh.triangles) == 0:
+                skipped += 1
+                log.warning("%s: solid %s gave no triangles; skipped", path, part_name)
+                continue
+            parts.append(_place(mesh, world @ shape_matrix, part_name, f"{path}:{trail}/{part_name}"))
+
+    for i in range(1, free.Length() + 1):
+        visit(free.Value(i), np.eye(4), "")
+    if not parts:
+        raise EmptyAssemblyError(
+            f"{path} holds no solids (skipped {skipped} shape(s) without volume); glare needs one solid "
+            "per part: export the parts as solids, not surfaces"
+        )
+    return Assembly(name=path.stem, parts=tuple(parts), units="mm", source=str(path))
+
+
+def write_step(parts, path, *, name: str = "assembly") -> Path:
+    """Write named solids as a STEP assembly whose labels carry the part names.
+
+    Parameters
+    ----------
+    parts : sequence of (str, TopoDS_Shape)
+        Name and located shape of each placed part. Entries that share a name must be
+        placements of one shape (same ``TShape``); they are written as instances of one
+        product, which :func:`read_step` reads back as ``name``, ``name#2``, ...
+    path : str or Path
+    name : str
+        Name of the root assembly product.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    DuplicatePartError
+        If two different shapes share a name.
+    InputError
+        If `parts` is empty or the writer fails.
+    """
+    path = Path(path)
+    if not parts:
+        raise InputError(f"nothing to write to {path}: no parts given")
+    _silence_occt()
+    doc = TDocStd_Document(TCollection_ExtendedString("XCAF"))
+    tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
+    root = tool.NewShape()
+    TDataStd_Name.Set_s(root, TCollection_ExtendedString(name))
+    prototypes: dict[str, tuple[TDF_Label, TopoDS_Shape]] = {}
+    for part_name, shape in parts:
+        if part_name in prototypes:
+            label, prototype = prototypes[part_name]
+            if not shape.IsPartner(prototype):
+                raise DuplicatePartError(
+                    f"two different shapes are named {part_name!r}; only placements of one shape may share a name"
+                )
+        else:
+            prototype = shape.Located(TopLoc_Location())
+            label = tool.AddShape(prototype, False, False)
+            TDataStd_Name.Set_s(label, TCollection_ExtendedString(part_name))
+            prototypes[part_name] = (label, prototype)
+        component = tool.AddComponent(root, label, shape.Location())
+        TDataStd_Name.Set_s(component, TCollection_ExtendedString(part_name))
+    tool.UpdateAssemblies()
+    writer = STEPCAFControl_Writer()
+    writer.SetNameMode(True)
+    if not writer.Transfer(doc, STEPControl_StepModelType.STEPControl_AsIs):
+        raise InputError(f"OCCT could not translate the {len(parts)} parts for {path}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    status = writer.Write(str(path))
+    if status != IFSelect_ReturnStatus.IFSelect_RetDone:
+        raise InputError(f"writing {path} failed (status {status.name}); check the folder is writable")
+    return path

@@ -1,0 +1,38 @@
+"""Semantic feature learning (paper section 3.2): PointNet++ relation segmentation of part pairs.
+
+Extra ``[learn]``: this package and only this package imports torch. Importing it without
+torch raises :class:`~glare.errors.MissingDependencyError` with the install hint, so the
+core (relations, planning, CLI start-up) never pays for torch.
+
+Modules
+-------
+data
+    Pairwise point samples with relation-volume labels, ISO 2768 augmentation, shards.
+model
+    Pure-PyTorch PointNet++ SSG segmentation on precomputed sampling/grouping indices.
+train
+    :class:`RelationSegmenter` (scikit-learn-like ``fit``/``predict``), checkpoints.
+metrics
+    Point metrics of table 1 (accuracy, class accuracy, IoU) and relation accuracy.
+predict
+    Relations from predicted labels (clustering, mapping back to faces) and
+    :func:`extract_learned_relations`.
+"""
+
+import importlib.util as _util
+
+from ..errors import MissingDependencyError
+
+if _util.find_spec("torch") is None:
+    raise MissingDependencyError(
+        "glare.learning needs torch: pip install 'glare-planner[learn]' (it pins torch==2.13.0, a CPU build)"
+    )
+
+from .data import CLASSES, PairDataset, SampleConfig, build_dataset  # noqa: E402
+from .predict import extract_learned_relations, relations_from_labels  # noqa: E402
+from .train import RelationSegmenter  # noqa: E402
+
+__all__ = [
+    "CLASSES", "SampleConfig", "PairDataset", "build_dataset",
+    "RelationSegmenter", "extract_learned_relations", "relations_from_labels",
+]

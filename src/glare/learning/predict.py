@@ -1,0 +1,487 @@
+"""Relations from labelled points (paper section 3.2, figure 2) and learned extraction.
+
+Congruent: the points labelled congruent on each part are clustered by normal, the
+clusters are mapped back to the planar faces they lie on (B-rep faces, or coplanar
+triangle facets of a plain mesh), and a group on one part is paired with a group on the
+other whose normal opposes it, whose plane coincides within tolerance and whose
+projection onto the common plane overlaps it.
+
+Concentric and screwed: the points labelled axial are grouped by the cylindrical face
+they lie on (B-rep face, else connected point clusters with a fitted axis; this
+replaces the paper's wider normal-angle clustering, which splits a cylinder into
+angular sectors); a pair of groups is accepted when the axes align and their bounding
+boxes in the common axis frame overlap. Screwed or concentric is the class with the
+larger mean probability over both groups.
+
+Each relation carries the network's confidence: the mean probability of its class over
+the points that made it.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+import shapely
+import trimesh
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from ..model.assembly import Assembly, Part, SurfaceType
+from ..model.relation import Region, Relation, RelationalModel, RelationSource, RelationType
+from ..tolerances import TOLERANCES, Tolerances, tolerance
+from .data import Pair, candidate_pairs, sample_pair
+
+__all__ = ["DEFAULT_MODEL", "relations_from_labels", "extract_learned_relations", "evaluate_relations", "facet_ids"]
+
+log = logging.getLogger(__name__)
+
+#: The shipped model, trained on generated assemblies (see the project README).
+DEFAULT_MODEL = Path(__file__).parent / "weights" / "segmenter.pt"
+
+_CONGRUENT_ANGLE_DEG = 10.0   # normal clusters: a planar face's normals agree to well within this
+_AXIS_ANGLE_DEG = 10.0        # axes of a hole and its shaft; point-fitted axes wobble more than planes
+_MIN_POINTS = 3
+
+
+def facet_ids(part: Part) -> np.ndarray:
+    """(m,) int: planar-face id per triangle, from B-rep faces or coplanar mesh facets.
+
+    Triangles on a planar B-rep face get that face's id. Parts without faces get the
+    coplanar connected facets of their welded mesh, numbered after the largest face id;
+    a triangle in no facet is its own group.
+    """
+    ids = np.asarray(part.face_ids).copy()
+    planar = {f.index for f in part.faces if f.surface is SurfaceType.PLANE}
+    known = np.isin(ids, list(planar)) if planar else np.zeros(len(ids), bool)
+    if known.all():
+        return ids
+    mesh = trimesh.Trimesh(part.vertices, part.triangles, process=False, validate=False)
+    mesh.merge_vertices()
+    base = max(int(ids.max()) + 1, 0)
+    facets = np.arange(len(ids)) + base + len(mesh.facets)
+    for k, members in enumerate(mesh.facets):
+        facets[members] = base + k
+    return np.where(known, ids, facets)
+
+
+def _normal_clusters(normals: np.ndarray, angle_deg: float) -> np.ndarray:
+    """(n,) int cluster per normal: greedily seed at the normal with most neighbours."""
+    cos = normals @ normals.T >= math.cos(math.radians(angle_deg))
+    label = np.full(len(normals), -1)
+    k = 0
+    while (label < 0).any():
+        free = label < 0
+        counts = (cos & free[None, :]).sum(axis=1) * free
+        seed = int(np.argmax(counts))
+        label[free & cos[seed]] = k
+        k += 1
+    return label
+
+
+def _basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(normal, helper)
+    u /= np.linalg.norm(u)
+    return u, np.cross(normal, u)
+
+
+def _plane_groups(pair: Pair, mask: np.ndarray, side: int, facets: dict[str, np.ndarray]) -> list[dict]:
+    """Congruent-labelled points of one side, clustered by normal, split by planar face."""
+    rows = np.flatnonzero(mask & (pair.side == side))
+    if len(rows) < _MIN_POINTS:
+        return []
+    out = []
+    clusters = _normal_clusters(pair.normals[rows].astype(np.float64), _CONGRUENT_ANGLE_DEG)
+    face = np.array([facets[pair.part_names[i]][pair.triangles[i]] for i in rows])
+    for c in np.unique(clusters):
+        for f in np.unique(face[clusters == c]):
+            pts = rows[(clusters == c) & (face == f)]
+            if len(pts) < _MIN_POINTS:
+                continue
+            n = pair.normals[pts].astype(np.float64).mean(axis=0)
+            n /= np.linalg.norm(n)
+            out.append({"rows": pts, "normal": n, "face": int(pair.face_ids[pts[0]]),
+                        "part": str(pair.part_names[pts[0]]), "facet": int(f)})
+    return out
+
+
+def _spacing(pair: Pair) -> float:
+    """Typical distance between neighbouring samples, in world units."""
+    dist, _ = cKDTree(pair.points).query(pair.points, k=2)
+    return float(np.median(dist[:, 1]))
+
+
+def _facet_outline(part: Part, facets: np.ndarray, facet: int, u: np.ndarray, v: np.ndarray):
+    """The union of a planar facet's triangles projected onto the plane (u, v)."""
+    corners = part.vertices[part.triangles[facets == facet]]          # (t, 3, 3)
+    flat = np.stack([corners @ u, corners @ v], axis=2)                # (t, 3, 2)
+    return shapely.union_all(shapely.polygons(flat)).buffer(0)
+
+
+def _congruent(pair: Pair, probs: np.ndarray, labels: np.ndarray, plane_tol: float, facets,
+               parts: dict[str, Part]) -> list[Relation]:
+    """Pairs of opposing planar groups whose faces' projections overlap."""
+    mask = labels == 1
+    groups = [_plane_groups(pair, mask, s, facets) for s in (0, 1)]
+    found = []
+    for ga in groups[0]:
+        for gb in groups[1]:
+            if ga["normal"] @ gb["normal"] > -math.cos(math.radians(_CONGRUENT_ANGLE_DEG)):
+                continue
+            direction = gb["normal"] - ga["normal"]
+            direction /= np.linalg.norm(direction)
+            pa, pb = pair.points[ga["rows"]], pair.points[gb["rows"]]
+            gap = float(np.median(pa @ direction) - np.median(pb @ direction))
+            if abs(gap) > plane_tol:
+                continue
+            u, v = _basis(direction)
+            fa = _facet_outline(parts[ga["part"]], facets[ga["part"]], ga["facet"], u, v)
+            fb = _facet_outline(parts[gb["part"]], facets[gb["part"]], gb["facet"], u, v)
+            overlap = fa.intersection(fb)
+            if overlap.is_empty or overlap.area <= 1e-9 * max(fa.area, fb.area):
+                continue
+            rows = np.concatenate([ga["rows"], gb["rows"]])
+            height = 0.5 * (np.median(pa @ direction) + np.median(pb @ direction))
+            found.append({"direction": direction, "height": height, "polygon": overlap, "u": u, "v": v,
+                          "rows": rows, "faces": ({ga["face"]} - {-1}, {gb["face"]} - {-1}), "gap": gap})
+    return [_congruent_relation(pair, probs, m) for m in _merge_planes(found, plane_tol)]
+
+
+def _merge_planes(found: list[dict], plane_tol: float) -> list[dict]:
+    """Merge contacts of one plane and direction whose outlines touch (one face pair
+    split into several groups); separate contacts stay separate."""
+    merged: list[dict] = []
+    for item in sorted(found, key=lambda f: -f["polygon"].area):
+        for m in merged:
+            same = (m["direction"] @ item["direction"] > math.cos(math.radians(_CONGRUENT_ANGLE_DEG))
+                    and abs(m["height"] - item["height"]) <= plane_tol)
+            if same:
+                poly = _reproject(item, m)
+                if m["polygon"].intersects(poly):
+                    m["polygon"] = m["polygon"].union(poly)
+                    m["rows"] = np.concatenate([m["rows"], item["rows"]])
+                    m["faces"] = (m["faces"][0] | item["faces"][0], m["faces"][1] | item["faces"][1])
+                    break
+        else:
+            merged.append(dict(item))
+    return merged
+
+
+def _reproject(item: dict, into: dict):
+    """`item`'s polygon in the plane basis of `into`."""
+    def move(xy):
+        world = xy[:, :1] * item["u"] + xy[:, 1:2] * item["v"]
+        return np.stack([world @ into["u"], world @ into["v"]], axis=1)
+
+    return shapely.transform(item["polygon"], move)
+
+
+def _congruent_relation(pair: Pair, probs: np.ndarray, m: dict) -> Relation:
+    polygon = m["polygon"]
+    pieces = list(getattr(polygon, "geoms", [polygon]))
+    largest = max((g for g in pieces if g.geom_type == "Polygon"), key=lambda g: g.area)
+    xy = np.asarray(largest.exterior.coords)[:-1]
+    outline = xy[:, :1] * m["u"] + xy[:, 1:2] * m["v"] + m["height"] * m["direction"]
+    centre = np.asarray(polygon.centroid.coords[0])
+    origin = centre[0] * m["u"] + centre[1] * m["v"] + m["height"] * m["direction"]
+    return Relation(
+        type=RelationType.CONGRUENT, parts=(pair.names[0][0], pair.names[1][0]), origin=origin,
+        direction=m["direction"], faces=(tuple(sorted(m["faces"][0])), tuple(sorted(m["faces"][1]))),
+        region=Region(polygon=outline, area=float(polygon.area)), clearance=float(m["gap"]),
+        confidence=float(np.clip(probs[m["rows"], 1].mean(), 0.0, 1.0)), source=RelationSource.LEARNED,
+    )
+
+
+def _side_spacing(points: np.ndarray) -> float:
+    if len(points) < 2:
+        return 0.0
+    return float(np.median(cKDTree(points).query(points, k=2)[0][:, 1]))
+
+
+def _cylinder_face(pair: Pair, rows: np.ndarray, parts: dict[str, Part]):
+    """The B-rep cylinder (or cone) face most of `rows` lie on, if most do."""
+    if not len(rows):
+        return None
+    ids, counts = np.unique(pair.face_ids[rows], return_counts=True)
+    best = int(ids[np.argmax(counts)])
+    if best < 0 or counts.max() < 0.5 * len(rows):
+        return None
+    for f in parts[pair.part_names[rows[0]]].faces:
+        if f.index == best and f.surface in (SurfaceType.CYLINDER, SurfaceType.CONE):
+            return f
+    return None
+
+
+def _fit_cylinder(points: np.ndarray, normals: np.ndarray):
+    """Axis (3,), a point on it (3,) and radius of a cylindrical point set, or None.
+
+    The axis is the direction most perpendicular to all normals (smallest singular
+    vector); the circle comes from a Kasa least-squares fit in the plane across it.
+    """
+    _, _, vt = np.linalg.svd(normals, full_matrices=False)
+    axis = vt[-1]
+    if np.abs(normals @ axis).mean() > math.sin(math.radians(20)):
+        return None                                   # the normals share a direction: a plane
+    u, v = _basis(axis)
+    x, y = points @ u, points @ v
+    a_mat = np.stack([2 * x, 2 * y, np.ones_like(x)], axis=1)
+    sol, *_ = np.linalg.lstsq(a_mat, x * x + y * y, rcond=None)
+    radius = float(np.sqrt(max(sol[2] + sol[0] ** 2 + sol[1] ** 2, 0.0)))
+    if not np.isfinite(radius) or radius <= 0:
+        return None
+    residual = np.abs(np.hypot(x - sol[0], y - sol[1]) - radius)
+    if np.median(residual) > 0.2 * radius:
+        return None
+    return axis, sol[0] * u + sol[1] * v, radius
+
+
+def _radius_about(points: np.ndarray, axis: np.ndarray, centre: np.ndarray) -> float:
+    rel = points - centre
+    return float(np.median(np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1)))
+
+
+def _axial(pair: Pair, probs: np.ndarray, labels: np.ndarray, axis_tol: float, parts: dict[str, Part],
+           part_centroids: dict[str, np.ndarray]) -> list[Relation]:
+    """Axial relations: connected groups of axial points spanning both sides, one
+    cylinder fitted per group (a hole and its shaft share the axis), refined by the
+    B-rep cylinder faces where the points lie on them."""
+    rows = np.flatnonzero((labels == 2) | (labels == 3))
+    sides = [rows[pair.side[rows] == s] for s in (0, 1)]
+    if min(len(s) for s in sides) < _MIN_POINTS:
+        return []
+    link = 3.0 * max(_side_spacing(pair.points[s]) for s in sides)
+    edges = cKDTree(pair.points[rows]).query_pairs(link, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(len(rows), len(rows)))
+    _, comp = connected_components(graph, directed=False)
+    relations = []
+    used: list[tuple[np.ndarray, np.ndarray]] = []
+    for c in sorted(np.unique(comp), key=lambda c: -(comp == c).sum()):
+        members = rows[comp == c]
+        ga, gb = members[pair.side[members] == 0], members[pair.side[members] == 1]
+        if len(ga) < _MIN_POINTS or len(gb) < _MIN_POINTS:
+            continue
+        face = _cylinder_face(pair, gb, parts) or _cylinder_face(pair, ga, parts)
+        if face is not None:
+            axis, centre = face.direction / np.linalg.norm(face.direction), face.origin
+        else:
+            fit = _fit_cylinder(pair.points[members], pair.normals[members].astype(np.float64))
+            if fit is None:
+                continue
+            axis, centre, _ = fit
+        ra = _radius_about(pair.points[ga], axis, centre)
+        rb = _radius_about(pair.points[gb], axis, centre)
+        if abs(ra - rb) > max(axis_tol, 0.25 * min(ra, rb)):
+            continue
+        centre = centre - (centre @ axis) * axis
+        if not _boxes_overlap(pair.points[ga], pair.points[gb], axis, centre, axis_tol):
+            continue
+        if any(abs(a @ axis) > math.cos(math.radians(_AXIS_ANGLE_DEG)) and
+               np.linalg.norm((centre - o) - ((centre - o) @ a) * a) <= axis_tol for a, o in used):
+            continue   # the same axis again: one relation per axis and pair
+        used.append((axis, centre))
+        relation = _axial_relation(pair, probs, ga, gb, ra, rb, axis, centre, parts, part_centroids)
+        relations.append((relation, _shaft(pair, ga, gb, axis, centre)))
+    return relations
+
+
+def _shaft(pair: Pair, ga: np.ndarray, gb: np.ndarray, axis: np.ndarray, centre: np.ndarray) -> str:
+    """The side whose surface faces away from the axis (a shaft's normals point outward,
+    a hole's inward): the part that carries the external thread of a screwed pair."""
+    def outwardness(rows):
+        rel = pair.points[rows] - centre
+        radial = rel - np.outer(rel @ axis, axis)
+        radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-12)
+        return float(np.einsum("ij,ij->i", pair.normals[rows], radial).mean())
+
+    return pair.names[0][0] if outwardness(ga) >= outwardness(gb) else pair.names[1][0]
+
+
+def _boxes_overlap(pa: np.ndarray, pb: np.ndarray, axis: np.ndarray, centre: np.ndarray, pad: float) -> bool:
+    """Overlap of the two groups' bounding boxes in the frame (axis, u, v) at `centre`."""
+    u, v = _basis(axis)
+    frame = np.stack([axis, u, v], axis=1)
+    a, b = (pa - centre) @ frame, (pb - centre) @ frame
+    return bool(np.all(a.min(axis=0) <= b.max(axis=0) + pad) and np.all(b.min(axis=0) <= a.max(axis=0) + pad))
+
+
+def _axial_relation(pair: Pair, probs: np.ndarray, ga: np.ndarray, gb: np.ndarray, ra: float, rb: float,
+                    axis: np.ndarray, centre: np.ndarray, parts: dict[str, Part],
+                    part_centroids: dict[str, np.ndarray]) -> Relation:
+    a, b = pair.names[0][0], pair.names[1][0]
+    rows = np.concatenate([ga, gb])
+    p_con, p_scr = float(probs[rows, 2].mean()), float(probs[rows, 3].mean())
+    kind = RelationType.SCREWED if p_scr > p_con else RelationType.CONCENTRIC
+    # The axis sign: the way a leaves b, taken as from b's centroid towards a's.
+    if (part_centroids[a] - part_centroids[b]) @ axis < 0:
+        axis = -axis
+    ta, tb = pair.points[ga] @ axis, pair.points[gb] @ axis
+    lo, hi = max(ta.min(), tb.min()), min(ta.max(), tb.max())
+    if lo > hi:
+        lo = hi = 0.5 * (lo + hi)
+    mid = 0.5 * (lo + hi)
+    radius = min(ra, rb)
+    faces = []
+    for g in (ga, gb):
+        f = _cylinder_face(pair, g, parts)
+        faces.append((f.index,) if f is not None else ())
+    return Relation(
+        type=kind, parts=(a, b), origin=centre + mid * axis, direction=axis, faces=(faces[0], faces[1]),
+        region=Region(area=2 * math.pi * radius * (hi - lo), interval=(lo - mid, hi - mid), radius=radius),
+        clearance=abs(ra - rb), confidence=float(np.clip(max(p_con, p_scr), 0.0, 1.0)),
+        source=RelationSource.LEARNED,
+    )
+
+
+def relations_from_labels(assembly: Assembly, pair: Pair, probs: np.ndarray, *,
+                          tolerances: Tolerances = TOLERANCES) -> list[Relation]:
+    """Relations of one sampled pair from per-point class probabilities.
+
+    Parameters
+    ----------
+    assembly : Assembly
+        Holds the pair's parts (for faces and centroids).
+    pair : Pair
+        One part per side.
+    probs : (n, 4) float or (n,) int
+        Class probabilities per point, or hard labels (treated as probability 1).
+    tolerances : Tolerances
+        Planes may be apart, and axes off, by the ISO 2768 class v bound of the smaller
+        part plus ``fit_clearance``, so displaced CAD still yields its relations.
+
+    Returns
+    -------
+    list of Relation
+        ``source="learned"``, parts ``(side 0, side 1)``.
+    """
+    return _extract(assembly, pair, probs, tolerances)[0]
+
+
+def _extract(assembly: Assembly, pair: Pair, probs: np.ndarray,
+             tolerances: Tolerances) -> tuple[list[Relation], set[str]]:
+    """Relations of one pair, and the shafts of its screwed relations (threaded parts)."""
+    probs = np.asarray(probs)
+    if probs.ndim == 1:
+        probs = np.eye(4, dtype=np.float32)[probs.astype(np.int64)]
+    labels = probs.argmax(axis=1)
+    names = (pair.names[0][0], pair.names[1][0])
+    parts = {n: assembly.part(n) for n in names}
+    smallest = min(p.diagonal for p in parts.values())
+    slack = tolerance(smallest, "v") + tolerances.fit_clearance
+    facets = {n: facet_ids(p) for n, p in parts.items()}
+    centroids = {n: p.vertices.mean(axis=0) for n, p in parts.items()}
+    axial = _axial(pair, probs, labels, slack, parts, centroids)
+    threaded = {shaft for r, shaft in axial if r.type is RelationType.SCREWED}
+    return _congruent(pair, probs, labels, slack, facets, parts) + [r for r, _ in axial], threaded
+
+
+def extract_learned_relations(assembly: Assembly, model_path=None, *, segmenter=None,
+                              tolerances: Tolerances = TOLERANCES, pairs: Sequence[tuple[str, str]] | None = None,
+                              seed: int = 0, batch_size: int = 16,
+                              progress: Callable[[int, int], None] | None = None) -> RelationalModel:
+    """Relations of an assembly predicted by the segmentation network.
+
+    Parameters
+    ----------
+    assembly : Assembly
+    model_path : path, optional
+        A checkpoint from ``glare train``; default: the shipped model :data:`DEFAULT_MODEL`.
+    segmenter : RelationSegmenter, optional
+        An estimator in memory instead of `model_path`.
+    tolerances : Tolerances
+    pairs : sequence of (str, str), optional
+        Part pairs to examine; default all pairs closer than the ISO 2768 class v bound
+        plus ``fit_clearance``.
+    seed : int
+        Seeds the point sampling.
+    batch_size : int
+        Pairs per forward pass.
+    progress : callable(done, total), optional
+
+    Returns
+    -------
+    RelationalModel
+        Every relation has ``source="learned"`` and the network's confidence; the
+        shafts of screwed relations are marked threaded.
+
+    Raises
+    ------
+    CheckpointError
+        When the model file is missing or unreadable.
+    """
+    from .train import RelationSegmenter
+
+    seg = segmenter if segmenter is not None else RelationSegmenter.load(model_path or DEFAULT_MODEL, best=True)
+    seg._check_fitted()
+    config = seg.sample_config_
+    if pairs is None:
+        median = float(np.median([p.diagonal for p in assembly.parts]))
+        pairs = candidate_pairs(assembly, margin=tolerance(median, "v") + tolerances.fit_clearance)
+    rng = np.random.default_rng(seed)
+    relations: list[Relation] = []
+    threaded: set[str] = set()
+    for start in range(0, len(pairs), batch_size):
+        chunk = [sample_pair(assembly, [a], [b], config, rng) for a, b in pairs[start:start + batch_size]]
+        batch = {
+            "features": np.stack([p.features(seg.cross_features) for p in chunk]),
+            "centres": [np.stack([p.indices[l][0] for p in chunk]).astype(np.int64) for l in range(len(config.n_centres))],
+            "groups": [np.stack([p.indices[l][1] for p in chunk]).astype(np.int64) for l in range(len(config.n_centres))],
+        }
+        probs = seg.predict_proba_batch(batch)
+        for pair, p in zip(chunk, probs):
+            found, shafts = _extract(assembly, pair, p, tolerances)
+            relations.extend(found)
+            threaded |= shafts
+        if progress:
+            progress(min(start + batch_size, len(pairs)), len(pairs))
+    return RelationalModel(tuple(relations), frozenset(threaded), tolerances, assembly.units)
+
+
+def evaluate_relations(segmenter, corpus, assemblies: Sequence[str], *, max_distance: float = 1.0,
+                       max_angle_deg: float = 5.0, tolerances: Tolerances = TOLERANCES,
+                       progress: Callable[[int, int, str], None] | None = None) -> dict:
+    """Relation accuracy of learned extraction on corpus assemblies (paper table 1, right).
+
+    Parameters
+    ----------
+    segmenter : RelationSegmenter
+    corpus : path
+        Corpus folder; ``corpus/<name>`` holds each assembly and its ``relations.json``.
+    assemblies : sequence of str
+        Folder names to score (a dataset split's assemblies).
+    max_distance, max_angle_deg : float
+        Thresholds of :func:`glare.relations.compare`.
+
+    Returns
+    -------
+    dict
+        ``by_type``: per type and ``all``, summed ``tp``, ``predicted``, ``truth`` with
+        ``recall`` (the paper's relation accuracy) and ``precision``; ``assemblies``:
+        per-assembly counts.
+    """
+    from ..relations.metrics import compare
+    from .data import load_corpus_item
+
+    totals: dict[str, dict] = {}
+    per_assembly = {}
+    for done, name in enumerate(assemblies):
+        if progress:
+            progress(done, len(assemblies), name)
+        assembly, truth = load_corpus_item(Path(corpus) / name)
+        predicted = extract_learned_relations(assembly, segmenter=segmenter, tolerances=tolerances)
+        scores = compare(predicted, truth, max_distance=max_distance, max_angle_deg=max_angle_deg)
+        per_assembly[name] = {k: {f: v[f] for f in ("tp", "predicted", "truth")} for k, v in scores.items()
+                              if k not in ("missed", "extra")}
+        for kind, v in per_assembly[name].items():
+            acc = totals.setdefault(kind, {"tp": 0, "predicted": 0, "truth": 0})
+            for f in acc:
+                acc[f] += v[f]
+    for acc in totals.values():
+        acc["recall"] = acc["tp"] / acc["truth"] if acc["truth"] else float("nan")
+        acc["precision"] = acc["tp"] / acc["predicted"] if acc["predicted"] else float("nan")
+    return {"by_type": totals, "assemblies": per_assembly,
+            "thresholds": {"max_distance": max_distance, "max_angle_deg": max_angle_deg}}

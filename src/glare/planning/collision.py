@@ -1,0 +1,457 @@
+"""Collision-checked removal: translation sweeps with coal BVHs (the planner's judge).
+
+Each part gets one coal ``BVHModelOBBRSS``, built once and moved with transforms. Its mesh is
+shrunk (every face plane moved inward, see :func:`inset_vertices`) by half of ``tolerances.contact + interference``, so two parts
+that only touch are apart by at least the contact tolerance (coal reports touching faces as
+colliding) and overlaps shallower than the ``interference`` allowance are ignored.
+
+A sweep of part P along a unit direction d, until P is past every obstacle, is exact for
+polyhedra and needs no time steps (coal has no continuous collision in Python, and sampled
+steps jump over thin bars):
+
+* Pairs apart at the start. The boundary of the volume P sweeps lies in P at the start, P at
+  the end (past every obstacle, so empty of them) and the sweep of P's silhouette edges along
+  d (edges between a face that faces d and one that does not, plus open boundary edges). So
+  P hits Q iff Q's surface crosses the parallelograms those edges sweep -- one coal BVH per
+  sweep, built from the shrunk mesh, so sliding along a touching face is no hit -- or Q lies
+  wholly inside the swept volume, which one ray from a point of Q along -d decides.
+* Pairs that already interpenetrate at the start (screws modelled at nominal diameter in
+  smaller holes, press fits) are judged by new penetration only. The smaller part of the
+  pair gets a pair-specific inset: the least depth (bisection with coal) that separates the
+  two at rest, plus 10 %. A screw then leaves its hole along the axis, but moved sideways it
+  still meets the hole wall. Pairs that overlap deeper than a fifth of the smaller part's
+  thinnest extent are a modelling error (two parts in one place), not a fit: they are not
+  judged against each other (``CollisionWorld.deep`` lists them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import coal
+import numpy as np
+import trimesh
+from scipy.spatial import ConvexHull, QhullError
+from embreex import rtcore_scene
+from embreex.mesh_construction import TriangleMesh
+
+from ..model.assembly import Assembly
+from ..tolerances import TOLERANCES, Tolerances
+
+__all__ = ["Sweep", "CollisionWorld", "frame", "shadow_overlap", "inset_vertices", "entering_hits"]
+
+
+@dataclass(frozen=True, slots=True)
+class Sweep:
+    """Result of sweeping one part along one direction.
+
+    Attributes
+    ----------
+    free : bool
+        No obstacle was hit.
+    blockers : tuple of str
+        Parts hit (all of them, or the first one with ``stop_at_first``), in name order.
+    distance : float
+        Travel until the part is past every obstacle whose shadow it overlaps (units).
+    """
+
+    free: bool
+    blockers: tuple[str, ...]
+    distance: float
+
+
+def frame(direction: np.ndarray) -> np.ndarray:
+    """(3, 3) orthonormal rows ``u, v, d``: two axes across `direction` and `direction` itself."""
+    d = np.asarray(direction, dtype=np.float64)
+    helper = np.eye(3)[int(np.argmin(np.abs(d)))]
+    u = np.cross(d, helper)
+    u /= np.linalg.norm(u)
+    return np.array([u, np.cross(d, u), d])
+
+
+def shadow_overlap(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
+    """Whether two ``(2, 3)`` [min, max] boxes in a direction frame overlap across it (u, v)."""
+    return bool(np.all(a[0, :2] < b[1, :2] - gap) and np.all(b[0, :2] < a[1, :2] - gap))
+
+
+@dataclass
+class _Body:
+    name: str
+    bvh: coal.BVHModelOBBRSS
+    hull: np.ndarray          # (h, 3) convex hull vertices: projections and extents
+    lo: np.ndarray            # (3,) AABB
+    hi: np.ndarray
+    samples: np.ndarray       # (s, 3) surface samples set inside the part
+    mesh: trimesh.Trimesh     # merged, unshrunk
+    shrunk: np.ndarray        # (n, 3) vertices moved inward by the shrink
+    face_normals: np.ndarray  # (f, 3)
+    adjacency: np.ndarray     # (e, 2) faces sharing an edge
+    adjacency_edges: np.ndarray  # (e, 2) the vertices of that edge
+    boundary_edges: np.ndarray   # (b, 2) edges with one face (open meshes)
+    _scene: object = field(default=None, repr=False)
+
+    @property
+    def scene(self):
+        """Embree scene of this part alone (built on first use), in float32 around its AABB."""
+        if self._scene is None:
+            scene = rtcore_scene.EmbreeScene()
+            TriangleMesh(scene=scene, vertices=(self.mesh.vertices - self.lo).astype(np.float32),
+                         indices=self.mesh.faces.astype(np.int32))
+            self._scene = scene
+        return self._scene
+
+
+def inset_vertices(mesh: trimesh.Trimesh, distance: float) -> np.ndarray:
+    """Vertices moved so that every incident face plane moves `distance` into the part.
+
+    Area-weighted vertex normals do not do that: at a box corner whose normal is dominated by
+    one big face, the other faces would not move at all, and a touching neighbour would still
+    touch. Per vertex we solve ``n_f · δ = −distance`` for all incident face normals in the
+    least-squares sense (exact when the faces meet in a corner), ignoring directions the
+    normals barely constrain (curved surfaces), and cap ``|δ|`` at 4 × `distance`.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        Merged vertices, outward normals.
+    distance : float
+        Inset in units; negative grows the part.
+
+    Returns
+    -------
+    (n, 3) float
+    """
+    normals = np.asarray(mesh.face_normals, dtype=np.float64)
+    faces = np.asarray(mesh.faces).reshape(-1)
+    n = len(mesh.vertices)
+    corner = np.repeat(normals, 3, axis=0)  # one row per triangle corner, aligned with `faces`
+    outer = (corner[:, :, None] * corner[:, None, :]).reshape(-1, 9)
+    m = np.column_stack([np.bincount(faces, outer[:, k], n) for k in range(9)]).reshape(n, 3, 3)
+    b = np.column_stack([np.bincount(faces, corner[:, k], n) for k in range(3)])
+    w, v = np.linalg.eigh(m)
+    keep = w > 1e-2 * np.maximum(w[:, -1:], 1e-300)
+    inv_w = np.where(keep, 1.0 / np.where(keep, w, 1.0), 0.0)
+    coeff = np.einsum("nji,nj->ni", v, b) * inv_w
+    delta = -distance * np.einsum("nij,nj->ni", v, coeff)
+    length = np.linalg.norm(delta, axis=1)
+    cap = 4.0 * abs(distance)
+    delta *= np.minimum(1.0, cap / np.maximum(length, 1e-300))[:, None]
+    return np.asarray(mesh.vertices) + delta
+
+
+def _bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
+    model = coal.BVHModelOBBRSS()
+    model.beginModel(len(faces), len(vertices))
+    model.addVertices(np.ascontiguousarray(vertices, dtype=np.float64))
+    model.addTriangles(np.ascontiguousarray(faces, dtype=np.int32))
+    model.endModel()
+    return model
+
+
+def _translation(offset: np.ndarray) -> coal.Transform3s:
+    tf = coal.Transform3s()
+    tf.setTranslation(np.asarray(offset, dtype=np.float64))
+    return tf
+
+
+class CollisionWorld:
+    """Every part of an assembly as a coal BVH, built once, for translation sweeps.
+
+    Parameters
+    ----------
+    assembly : Assembly
+    tolerances : Tolerances
+        ``contact``: touching parts closer than this do not collide.
+    interference : float
+        Overlap depth (units) that is ignored everywhere, for modelled threads and sloppy CAD.
+    n_samples : int
+        Area samples per part (beside its vertices) for the new-penetration test.
+    seed : int
+        Seeds the area samples.
+    """
+
+    def __init__(self, assembly: Assembly, *, tolerances: Tolerances = TOLERANCES, interference: float = 0.0,
+                 n_samples: int = 400, seed: int = 0) -> None:
+        self.tolerances = tolerances
+        self.interference = float(interference)
+        self.scale = max(assembly.diagonal, 1e-9)
+        self.contact = max(tolerances.contact, 1e-7 * self.scale)
+        self.shrink = 0.5 * (self.contact + self.interference)
+        rng = np.random.default_rng(seed)
+        self.bodies: dict[str, _Body] = {}
+        for part in assembly.parts:
+            mesh = trimesh.Trimesh(part.vertices, part.triangles, process=True, validate=False)
+            shrunk = inset_vertices(mesh, self.shrink)
+            points, tri = trimesh.sample.sample_surface(mesh, n_samples, seed=int(rng.integers(2**31)))
+            inside = 2.0 * self.shrink
+            samples = np.vstack([inset_vertices(mesh, inside), points - mesh.face_normals[tri] * inside])
+            try:
+                hull = mesh.vertices[ConvexHull(mesh.vertices).vertices]
+            except QhullError:  # flat or degenerate parts: all vertices bound as well
+                hull = mesh.vertices
+            edges = mesh.edges_sorted
+            unique, counts = np.unique(edges, axis=0, return_counts=True)
+            self.bodies[part.name] = _Body(
+                part.name, _bvh(shrunk, mesh.faces), np.asarray(hull, dtype=np.float64),
+                mesh.vertices.min(axis=0), mesh.vertices.max(axis=0), samples, mesh,
+                shrunk, np.asarray(mesh.face_normals), np.asarray(mesh.face_adjacency),
+                np.asarray(mesh.face_adjacency_edges), unique[counts == 1],
+            )
+        #: interfering pair -> (smaller part, its pair-specific inset vertices, their BVH)
+        self.allowance: dict[frozenset, tuple[str, np.ndarray, coal.BVHModelOBBRSS]] = {}
+        self._swept_cache: dict[tuple, coal.BVHModelOBBRSS | None] = {}
+        self.interfering = self._find_interfering()
+
+    # -- start state ------------------------------------------------------------------------
+    def _find_interfering(self) -> frozenset:
+        """Pairs whose shrunk meshes already intersect at the assembled pose.
+
+        For each, the smaller part (by bounding box) gets a pair-specific inset: the least
+        extra depth (bisection with coal) at which the two no longer intersect, plus 10 %.
+        Sweeps of that pair use it, so a screw modelled at nominal size leaves its smaller
+        hole along the axis but still hits the hole wall when moved sideways.
+        """
+        names = list(self.bodies)
+        lo = np.array([self.bodies[n].lo for n in names])
+        hi = np.array([self.bodies[n].hi for n in names])
+        overlap = np.all(lo[:, None, :] <= hi[None, :, :], axis=2) & np.all(lo[None, :, :] <= hi[:, None, :], axis=2)
+        identity = coal.Transform3s()
+        pairs = set()
+        for i, j in zip(*np.nonzero(np.triu(overlap, 1))):
+            a, b = self.bodies[names[i]], self.bodies[names[j]]
+            if not coal.collide(a.bvh, identity, b.bvh, identity, coal.CollisionRequest(), coal.CollisionResult()):
+                continue
+            pair = frozenset((a.name, b.name))
+            pairs.add(pair)
+            small, big = sorted((a, b), key=lambda body: (float(np.prod(body.hi - body.lo)), body.name))
+            depth = self._separating_inset(small, big)
+            if depth is not None:
+                vertices = inset_vertices(small.mesh, self.shrink + depth)
+                self.allowance[pair] = (small.name, vertices, _bvh(vertices, small.mesh.faces))
+        return frozenset(pairs)
+
+    def _separating_inset(self, small: _Body, big: _Body) -> float | None:
+        """Least extra inset of `small` (units) that clears it from `big`; None above the cap."""
+        identity = coal.Transform3s()
+
+        def clear(depth: float) -> bool:
+            model = _bvh(inset_vertices(small.mesh, self.shrink + depth), small.mesh.faces)
+            return not coal.collide(model, identity, big.bvh, identity, coal.CollisionRequest(), coal.CollisionResult())
+
+        # Deeper than a fifth of the part's thinnest extent is not a modelled thread or a press fit.
+        cap = 0.2 * float(np.min(small.hi - small.lo))
+        lo, hi = 0.0, max(4.0 * self.contact, 1e-4 * self.scale)
+        while not clear(hi):
+            if hi >= cap:
+                return None
+            lo, hi = hi, min(4.0 * hi, cap)
+        for _ in range(4):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if clear(mid) else (mid, hi)
+        return 1.1 * hi
+
+    @property
+    def deep(self) -> frozenset:
+        """Interfering pairs too deep for an allowance; they are not judged against each other."""
+        return frozenset(p for p in self.interfering if p not in self.allowance)
+
+    def is_interfering(self, a: str, b: str) -> bool:
+        return frozenset((a, b)) in self.interfering
+
+    # -- geometry in a direction frame --------------------------------------------------------
+    def box_in(self, name: str, axes: np.ndarray) -> np.ndarray:
+        """(2, 3) min/max of part `name` in the frame `axes` (rows u, v, d)."""
+        projected = self.bodies[name].hull @ axes.T
+        return np.array([projected.min(axis=0), projected.max(axis=0)])
+
+    def clear_distance(self, part: str, direction, obstacles) -> float:
+        """Travel along `direction` until `part` is past every obstacle whose shadow it overlaps."""
+        axes = frame(direction)
+        own = self.box_in(part, axes)
+        distance = 0.0
+        for name in obstacles:
+            if name == part:
+                continue
+            box = self.box_in(name, axes)
+            if shadow_overlap(own, box, self.contact) and box[1, 2] > own[0, 2]:
+                distance = max(distance, box[1, 2] - own[0, 2])
+        return distance
+
+    # -- sweeps ----------------------------------------------------------------------------
+    def sweep(self, part: str, direction, obstacles, *, stop_at_first: bool = False) -> Sweep:
+        """Sweep `part` along the unit `direction` against `obstacles` (part names).
+
+        Parameters
+        ----------
+        part : str
+        direction : (3,) float
+            Unit vector, world frame.
+        obstacles : iterable of str
+            Parts in place; `part` itself is skipped.
+        stop_at_first : bool
+            Return at the first blocker (its name only) instead of collecting all.
+
+        Returns
+        -------
+        Sweep
+        """
+        d = np.asarray(direction, dtype=np.float64)
+        d = d / np.linalg.norm(d)
+        axes = frame(d)
+        own = self.box_in(part, axes)
+        ahead = []
+        for name in obstacles:
+            if name == part:
+                continue
+            box = self.box_in(name, axes)
+            if shadow_overlap(own, box, self.contact) and box[1, 2] > own[0, 2] + self.contact:
+                ahead.append((box[0, 2] - own[1, 2], name, box[1, 2] - own[0, 2]))
+        # Nearest obstacles first: blockers are usually close, so stop_at_first returns early.
+        ahead.sort()
+        blockers = []
+        distance = max((end for _, _, end in ahead), default=0.0)
+        for _, name, end in ahead:
+            if self._pair_hits(part, name, d, end + self.contact):
+                blockers.append(name)
+                if stop_at_first:
+                    break
+        return Sweep(not blockers, tuple(sorted(blockers)), float(distance))
+
+    def _swept(self, part: str, d: np.ndarray, vertices=None, tag: str = "") -> coal.BVHModelOBBRSS | None:
+        """BVH of the silhouette of `part` (shrunk) swept along `d` across the whole assembly:
+        one parallelogram per edge whose two faces do not both face the same way along d.
+
+        Sweeping further than needed is harmless (beyond an obstacle there is nothing of it to
+        meet), so one BVH per part and direction serves every state; they are cached.
+        """
+        key = (part, tag, tuple(np.round(d, 12)))
+        if key in self._swept_cache:
+            return self._swept_cache[key]
+        if len(self._swept_cache) > 4096:
+            self._swept_cache.clear()
+        length = 1.01 * self.scale + self.contact
+        body = self.bodies[part]
+        s = body.face_normals @ d
+        pairs = body.adjacency
+        keep = s[pairs[:, 0]] * s[pairs[:, 1]] <= 1e-12
+        edges = np.vstack([body.adjacency_edges[keep], body.boundary_edges])
+        if len(edges) == 0:
+            self._swept_cache[key] = None
+            return None
+        vertices = body.shrunk if vertices is None else vertices
+        a, b = vertices[edges[:, 0]], vertices[edges[:, 1]]
+        along = np.abs(np.einsum("ij,j->i", b - a, d)) / np.maximum(np.linalg.norm(b - a, axis=1), 1e-300)
+        a, b = a[along < 1.0 - 1e-9], b[along < 1.0 - 1e-9]
+        if len(a) == 0:
+            self._swept_cache[key] = None
+            return None
+        n = len(a)
+        offset = d * length
+        vertices = np.vstack([a, b, a + offset, b + offset])
+        i = np.arange(n)
+        faces = np.vstack([np.column_stack([i, i + n, i + 3 * n]), np.column_stack([i, i + 3 * n, i + 2 * n])])
+        self._swept_cache[key] = model = _bvh(vertices, faces)
+        return model
+
+    def _pair_hits(self, part: str, other: str, d: np.ndarray, end: float) -> bool:
+        pair = frozenset((part, other))
+        fixed = self.bodies[other].bvh
+        if pair in self.interfering:
+            if pair not in self.allowance:
+                # Deeper than any thread or press fit: a modelling error (two parts in one
+                # place), not a constraint. Such pairs are not judged against each other.
+                return False
+            small, vertices, model = self.allowance[pair]
+            if small == part:
+                moving = self._swept(part, d, vertices, tag=other)
+            else:
+                moving, fixed = self._swept(part, d), model
+        else:
+            # A sample of either part that enters the other is a witness: blocked, no BVH needed.
+            # Only a sweep no sample finds blocked goes to coal, which decides exactly.
+            if self._rays_enter(part, other, d, end) or self._rays_enter(other, part, -d, end):
+                return True
+            moving = self._swept(part, d)
+        identity = coal.Transform3s()
+        if moving is not None:
+            if coal.collide(moving, identity, fixed, identity, coal.CollisionRequest(), coal.CollisionResult()):
+                return True
+        # The other part can lie wholly inside the swept volume without touching its boundary.
+        probe = self.bodies[other].samples[:1]
+        return self._rays_enter(other, part, -d, end, origins=probe)
+
+    def _rays_enter(self, part: str, other: str, d: np.ndarray, end: float, origins=None) -> bool:
+        """Whether a sample of `part` moved along `d` by up to `end` enters `other`.
+
+        Samples lie slightly inside `part`; hits on back faces of `other` (a sample leaving
+        material it started in) are stepped over, so only new penetration counts.
+        """
+        body, target = self.bodies[part], self.bodies[other]
+        origins = body.samples if origins is None else origins
+        # Only samples whose line along d can meet the other's box matter.
+        axes = frame(d)
+        box = np.array([(target.hull @ axes.T).min(axis=0), (target.hull @ axes.T).max(axis=0)])
+        projected = origins @ axes.T
+        keep = np.all((projected[:, :2] >= box[0, :2]) & (projected[:, :2] <= box[1, :2]), axis=1)
+        keep &= projected[:, 2] <= box[1, 2]
+        origins = origins[keep]
+        if len(origins) == 0:
+            return False
+        skip = 1e-7 * self.scale
+        return bool(entering_hits(target.scene, target.lo, target.mesh.face_normals, origins, d, end, skip).any())
+
+
+def entering_hits(scene, offset: np.ndarray, face_normals: np.ndarray, origins: np.ndarray, direction: np.ndarray,
+                  end: float, skip: float, max_layers: int = 16, exempt=None) -> np.ndarray:
+    """Which rays enter the scene's mesh (hit a front face) at a distance in ``(skip, end]``.
+
+    Parameters
+    ----------
+    scene : embreex EmbreeScene
+        One mesh, stored relative to `offset`.
+    offset : (3,) float
+    face_normals : (f, 3) float
+        Outward unit normals of the scene's triangles.
+    origins : (n, 3) float
+    direction : (3,) float
+        Unit, shared by all rays.
+    end, skip : float
+        Hits nearer than `skip` (numerical zero) or beyond `end` (may be ``inf``) are ignored.
+    exempt : callable or None
+        ``exempt(points (m, 3) world) -> (m,) bool``: entry points that do not count (they lie
+        where the two parts already overlapped at rest).
+
+    Returns
+    -------
+    (n,) bool
+    """
+    origins = np.asarray(origins, dtype=np.float64) - offset
+    n = len(origins)
+    entered = np.zeros(n, dtype=bool)
+    live = np.arange(n)
+    travelled = np.zeros(n)
+    dirs = np.broadcast_to(direction.astype(np.float32), (n, 3))
+    step = max(1e-3 * skip, 1e-9)
+    for _ in range(max_layers):
+        if len(live) == 0:
+            break
+        hit = scene.run(origins[live].astype(np.float32), np.ascontiguousarray(dirs[: len(live)]), output=1)
+        prim = hit["primID"].astype(np.int64)
+        missed = hit["geomID"] < 0
+        t = travelled[live] + np.where(missed, np.inf, hit["tfar"])
+        in_range = ~missed & (t <= end)
+        front = np.zeros(len(live), dtype=bool)
+        front[in_range] = face_normals[prim[in_range]] @ direction < 0.0
+        counted = in_range & front & (t > skip)
+        if exempt is not None and counted.any():
+            where = np.flatnonzero(counted)
+            points = origins[live[where]] + offset + direction * hit["tfar"][where, None]
+            counted[where[exempt(points)]] = False
+        entered[live[counted]] = True
+        # Continue past back faces and past hits too close to count (the sample's own surface).
+        again = in_range & ~counted
+        advance = np.where(again, hit["tfar"] + step, 0.0)
+        origins[live[again]] += direction * advance[again, None]
+        travelled[live[again]] += advance[again]
+        live = live[again]
+    return entered

@@ -1,0 +1,434 @@
+"""Geometric-symbolic disassembly planner (paper algorithms 2 and 3).
+
+Rounds and levels
+-----------------
+Planning runs in rounds; round ``j`` is the visibility level ``j`` of its removals. A round
+fixes the assembly state (the parts still in place and their relations), splits it into
+connected subgraphs of the relation graph (algorithm 2's queue: each subgraph is its own
+problem, in queue order), and tries every part of every subgraph, cheapest connection cost
+first (``free < agpp < fits < rot < lin < fix``). Each try is algorithm 3: the relative space
+W_r (:mod:`.space`), visibility ray casting and clustering (:mod:`.visibility`), then
+collision-checked removal (:mod:`.collision`) of the ranked candidates; the first free one is
+d_a. Every part removed in a round was checked against the state at the start of that round,
+so the parts of one level can leave in any order. Then the removed parts and their relations
+are deleted from the graph, the neighbours' spaces and sdof are recomputed, and the next
+round starts on the new subgraphs.
+
+Relations are hints, geometry is the judge. Within a round the planner first tries the
+directions the relations allow, and a part that others rest on (a contact normal within 45°
+of ``up``) or the biggest part of a subgraph (its base, by bounding box) waits while anything
+else can leave, so a stack comes apart from the top and a slider leaves its block. Only
+when a round removes nothing that way does it try every part along the whole sphere of
+directions, so missing or wrong relations cost time, never a collision. When that also
+removes nothing the plan ends with ``success=False``, and every part left lists its sdof, the
+directions tried and the parts that blocked each.
+
+A try whose result depends only on parts still in place (its relation partners, the parts
+its rays entered and the parts that blocked its candidates) is not repeated until one of
+them leaves; so blocked parts cost nothing per round, and interlocked assemblies end after
+one round.
+
+Primitives: a screwed part leaving along its thread axis gets ``twist`` (axis, pitch of the
+ISO 261 coarse thread for its diameter, turns = engaged length / pitch) and ``pull``; any
+other constrained part (lin, fits, rot, fix) gets ``pull``; free and agpp parts ``move``.
+All end with ``put``. Tool: ``screwdriver`` for a twist, else ``gripper``.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..errors import InputError, UnknownPartError
+from ..model.assembly import Assembly
+from ..model.plan import Plan, Primitive, PrimitiveType, SDof, Step, Timings, Unremoved, direction_label
+from ..model.relation import Relation, RelationalModel, RelationType
+from ..tolerances import TOLERANCES, Tolerances
+from .collision import CollisionWorld
+from .space import RelativeSpace, relative_space
+from .visibility import RayScene, cast_escape_rays, cluster_directions, surface_samples
+
+__all__ = ["plan", "iso_coarse_pitch", "ISO_COARSE_PITCH"]
+
+log = logging.getLogger(__name__)
+
+#: ISO 261 coarse thread pitch (mm) by nominal diameter (mm).
+ISO_COARSE_PITCH = (
+    (1.0, 0.25), (1.2, 0.25), (1.6, 0.35), (2.0, 0.4), (2.5, 0.45), (3.0, 0.5), (3.5, 0.6), (4.0, 0.7),
+    (5.0, 0.8), (6.0, 1.0), (8.0, 1.25), (10.0, 1.5), (12.0, 1.75), (14.0, 2.0), (16.0, 2.0), (20.0, 2.5),
+    (24.0, 3.0), (30.0, 3.5), (36.0, 4.0), (42.0, 4.5), (48.0, 5.0), (56.0, 5.5), (64.0, 6.0),
+)
+
+_MM_PER_UNIT = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "um": 1e-3, "in": 25.4, "inch": 25.4}
+
+
+def iso_coarse_pitch(diameter_mm: float) -> float:
+    """Coarse pitch (mm) of the ISO metric thread nearest to `diameter_mm`.
+
+    >>> iso_coarse_pitch(5.0), iso_coarse_pitch(7.9)
+    (0.8, 1.25)
+    """
+    sizes = np.array([s for s, _ in ISO_COARSE_PITCH])
+    return ISO_COARSE_PITCH[int(np.argmin(np.abs(sizes - diameter_mm)))][1]
+
+
+@dataclass
+class _Try:
+    """The outcome of one removal try of one part in one mode."""
+
+    space: RelativeSpace
+    direction: np.ndarray | None = None
+    distance: float = 0.0
+    tried: list = field(default_factory=list)      # [(direction (3,), blockers tuple)]
+    depends: frozenset = frozenset()
+    visible: bool = False
+
+
+def _own_directions(mesh, tolerances: Tolerances, count: int = 8) -> np.ndarray:
+    """The part's main face normals (by area, ±) and their cross products: the directions a
+    CAD part usually leaves along (its slot walls' edges, its end faces), relations or not."""
+    normals = np.asarray(mesh.face_normals)
+    area = np.asarray(mesh.area_faces).copy()
+    cos_tol = np.cos(np.radians(tolerances.angle_deg))
+    kept, weight = [], []
+    # Greedy clustering by area: the biggest unassigned face seeds a group of (anti)parallel faces.
+    while len(kept) < 4 * count and area.max(initial=0.0) > 0.0:
+        seed = int(np.argmax(area))
+        group = np.abs(normals @ normals[seed]) >= cos_tol
+        kept.append(normals[seed])
+        weight.append(float(area[group].sum()))
+        area[group] = 0.0
+    top = np.asarray(kept)[np.argsort(-np.asarray(weight))[:count]]
+    i, j = np.triu_indices(len(top), 1)
+    cross = np.cross(top[i], top[j])
+    cross = cross[np.linalg.norm(cross, axis=1) > 1e-6]
+    out = np.vstack([top, -top, cross, -cross])
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+
+def _check_relations(assembly: Assembly, relations: RelationalModel) -> None:
+    known = set(assembly.names)
+    unknown = sorted({p for r in relations for p in r.parts} - known)
+    if unknown:
+        raise UnknownPartError(
+            f"the relations name parts the assembly {assembly.name!r} does not have: {', '.join(unknown[:5])}; "
+            "extract the relations again for this assembly or fix the names in the relations file"
+        )
+
+
+def _components(names: list[str], relations: list[Relation]) -> list[list[str]]:
+    """Connected subgraphs of the relation graph over `names`, each sorted, in first-name order."""
+    parent = {n: n for n in names}
+
+    def root(n):
+        while parent[n] != n:
+            parent[n] = parent[parent[n]]
+            n = parent[n]
+        return n
+
+    for r in relations:
+        a, b = r.parts
+        if a in parent and b in parent:
+            parent[root(a)] = root(b)
+    groups: dict[str, list[str]] = {}
+    for n in names:
+        groups.setdefault(root(n), []).append(n)
+    return sorted((sorted(g) for g in groups.values()), key=lambda g: g[0])
+
+
+def _supports(relations: list[Relation], up: np.ndarray | None) -> set[str]:
+    """Parts another part rests on: a congruent contact whose normal into the other points up."""
+    if up is None:
+        return set()
+    out = set()
+    for r in relations:
+        if r.type is RelationType.CONGRUENT:
+            a, b = r.parts
+            if r.direction_for(a) @ up > np.cos(np.radians(45.0)):
+                out.add(b)
+            elif r.direction_for(b) @ up > np.cos(np.radians(45.0)):
+                out.add(a)
+    return out
+
+
+class _Planner:
+    def __init__(self, assembly, relations, *, tolerances, interference, n_directions, n_samples, seed, up,
+                 max_candidates, progress):
+        self.assembly = assembly
+        self.relations = relations
+        self.tolerances = tolerances
+        self.n_directions = n_directions
+        self.up = up
+        self.max_candidates = max_candidates
+        self.progress = progress
+        self.times = {"raycast_s": 0.0, "directions_s": 0.0, "collision_s": 0.0}
+        t0 = time.perf_counter()
+        self.world = CollisionWorld(assembly, tolerances=tolerances, interference=interference, seed=seed)
+        self.times["collision_s"] += time.perf_counter() - t0
+        rng = np.random.default_rng(seed)
+        self.samples = {p.name: surface_samples(p.mesh, n_samples, int(rng.integers(2**31))) for p in assembly.parts}
+        self.cache: dict[tuple[str, str], _Try] = {}
+        self.volume = {p.name: float(np.prod(p.bounds[1] - p.bounds[0])) for p in assembly.parts}
+        self.own_directions = {p.name: _own_directions(p.mesh, tolerances) for p in assembly.parts}
+        self.cos_angle = np.cos(np.radians(tolerances.angle_deg))
+
+    # -- one try (algorithm 3) ------------------------------------------------------------
+    def attempt(self, part: str, mode: str, state: set[str], rels: list[Relation], scene: RayScene) -> _Try:
+        cached = self.cache.get((part, mode))
+        if cached is not None and cached.direction is None and cached.depends <= state:
+            return cached
+        t0 = time.perf_counter()
+        own = [r for r in rels if part in r.parts]
+        extra = self.own_directions[part]
+        space = relative_space(part, own, n_directions=self.n_directions, tolerances=self.tolerances, extra=extra)
+        search = space if mode == "relations" else relative_space(part, (), n_directions=self.n_directions,
+                                                                  tolerances=self.tolerances, extra=extra)
+        self.times["directions_s"] += time.perf_counter() - t0
+        partners = frozenset(r.other(part) for r in own)
+        result = _Try(space, depends=partners)
+        if len(search.directions) == 0:
+            self.cache[(part, mode)] = result
+            return result
+        t0 = time.perf_counter()
+        points, normals = self.samples[part]
+        vis = cast_escape_rays(scene, part, points, normals, search.directions, offset=self.world.contact)
+        self.times["raycast_s"] += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        # The whole-sphere fallback runs only when a round is stuck, so it may try more.
+        budget = self.max_candidates * (3 if mode == "sphere" else 1)
+        candidates = cluster_directions(vis, search.special, up=self.up, max_clusters=budget)
+        if mode == "sphere":
+            # Directions the relations mode already found blocked need no second sweep.
+            done = self.cache.get((part, "relations"))
+            if done is not None and done.tried and len(candidates):
+                old = np.array([d for d, _ in done.tried])
+                candidates = candidates[np.max(candidates @ old.T, axis=1) < self.cos_angle]
+        self.times["directions_s"] += time.perf_counter() - t0
+        result.visible = vis.visible
+        depends = set(partners) | set(vis.occluders)
+        t0 = time.perf_counter()
+        for d in candidates:
+            sweep = self.world.sweep(part, d, state, stop_at_first=True)
+            if sweep.free:
+                result.direction, result.distance = d, sweep.distance
+                break
+            result.tried.append((d, sweep.blockers))
+            depends.update(sweep.blockers)
+        self.times["collision_s"] += time.perf_counter() - t0
+        result.depends = frozenset(depends)
+        self.cache[(part, mode)] = result
+        return result
+
+    # -- the step ---------------------------------------------------------------------------
+    def step(self, index, part, level, subgraph, outcome: _Try, rels: list[Relation], tried_before) -> Step:
+        d = outcome.direction
+        space = outcome.space
+        t0 = time.perf_counter()
+        after = self.world.sweep(part, d, [n for n in self.assembly.names if n != part]).blockers
+        self.times["collision_s"] += time.perf_counter() - t0
+        primitives = []
+        tool = "gripper"
+        screws = [r for r in rels if part in r.parts and r.type is RelationType.SCREWED
+                  and abs(r.direction_for(part) @ d) >= self.cos_angle]
+        if screws:
+            axis, pitch, turns = self._twist(part, screws[0])
+            primitives.append(Primitive(PrimitiveType.TWIST, axis=axis, turns=turns, pitch=pitch))
+            tool = "screwdriver"
+        kind = PrimitiveType.MOVE if space.sdof in (SDof.FREE, SDof.AGPP) and not screws else PrimitiveType.PULL
+        primitives.append(Primitive(kind, direction=d, distance=outcome.distance))
+        primitives.append(Primitive(PrimitiveType.PUT))
+        blocked_by: dict[str, list[str]] = {}
+        for tried, blockers in tried_before:
+            blocked_by.setdefault(direction_label(tried), sorted(set(blockers)))
+        return Step(
+            index=index, part=part, level=level, sdof=space.sdof, direction=d, distance=outcome.distance,
+            tool=tool, primitives=tuple(primitives), blocked_by=blocked_by, subgraph=subgraph,
+            after=after, position=self.assembly.part(part).mesh.centroid,
+        )
+
+    def _twist(self, part: str, relation: Relation) -> tuple[np.ndarray, float, float]:
+        """Axis, pitch (units) and turns to unscrew `part` from the other part of `relation`."""
+        axis = relation.direction_for(part)
+        mine = self.assembly.part(part).vertices
+        theirs = self.assembly.part(relation.other(part)).vertices
+        along_mine = (mine - relation.origin) @ axis
+        along_theirs = (theirs - relation.origin) @ axis
+        lo = max(along_mine.min(), along_theirs.min())
+        hi = min(along_mine.max(), along_theirs.max())
+        region = relation.region
+        if region is not None and region.interval is not None:
+            engaged = abs(region.interval[1] - region.interval[0])
+        else:
+            engaged = max(hi - lo, 0.0)
+        if region is not None and np.isfinite(region.radius):
+            radius = region.radius
+        else:
+            # The thread's radius: how far the part reaches from the axis where it is engaged.
+            inside = (along_mine >= lo) & (along_mine <= hi)
+            pts = mine[inside] if inside.any() else mine
+            radial = np.linalg.norm(np.cross(pts - relation.origin, axis), axis=1)
+            radius = float(np.percentile(radial, 95))
+        mm = _MM_PER_UNIT.get(self.assembly.units.lower(), 1.0)
+        pitch = iso_coarse_pitch(2.0 * radius * mm) / mm
+        return axis, pitch, float(engaged / pitch) if pitch > 0 else 0.0
+
+    # -- algorithm 2 ------------------------------------------------------------------------
+    def run(self) -> Plan:
+        names = list(self.assembly.names)
+        state = set(names)
+        steps: list[Step] = []
+        level = 0
+        subgraph_ids: dict[frozenset, int] = {}
+        total = len(names)
+        while state:
+            rels = [r for r in self.relations if r.parts[0] in state and r.parts[1] in state]
+            scene_t0 = time.perf_counter()
+            scene = RayScene(self.assembly, state)
+            self.times["raycast_s"] += time.perf_counter() - scene_t0
+            queue = _components(sorted(state), rels)
+            for comp in queue:
+                subgraph_ids.setdefault(frozenset(comp), len(subgraph_ids))
+            # Parts others rest on, and the biggest part of each subgraph (its base), wait while
+            # anything else can leave.
+            supports = _supports(rels, self.up)
+            bases = {max(comp, key=lambda p: (self.volume[p], p)) for comp in queue if len(comp) > 1}
+            order = []
+            for comp in queue:
+                costs = {p: relative_space(p, [r for r in rels if p in r.parts], n_directions=6,
+                                           tolerances=self.tolerances).sdof.cost for p in comp}
+                order += [(subgraph_ids[frozenset(comp)], p) for p in sorted(comp, key=lambda p: (costs[p], p))]
+            removed: list[tuple[str, int, _Try, list]] = []
+            tiers = [("relations", [x for x in order if x[1] not in supports and x[1] not in bases]),
+                     ("relations", [x for x in order if x[1] in supports and x[1] not in bases]),
+                     ("relations", [x for x in order if x[1] in bases]),
+                     ("sphere", order)]
+            for mode, tier in tiers:
+                for sg, part in tier:
+                    outcome = self.attempt(part, mode, state, rels, scene)
+                    before = list(self.cache[(part, "relations")].tried) if mode == "sphere" else []
+                    if outcome.direction is not None:
+                        removed.append((part, sg, outcome, before + outcome.tried))
+                if removed:
+                    break
+            if not removed:
+                break
+            for part, sg, outcome, tried in removed:
+                steps.append(self.step(len(steps), part, level, sg, outcome, rels, tried))
+                if self.progress is not None:
+                    self.progress(len(steps), total, part)
+            for part, *_ in removed:
+                state.discard(part)
+                for mode in ("relations", "sphere"):
+                    self.cache.pop((part, mode), None)
+            level += 1
+        unremoved = [self._unremoved(p, state) for p in sorted(state)]
+        return Plan(
+            assembly_name=self.assembly.name, source=self.assembly.source, parts=tuple(names),
+            success=not state, steps=tuple(steps), unremoved=tuple(unremoved), units=self.assembly.units,
+            interfering=tuple(sorted(tuple(sorted(p)) for p in self.world.interfering)),
+        )
+
+    def _unremoved(self, part: str, state: set[str]) -> Unremoved:
+        tries = [self.cache[k] for k in ((part, "relations"), (part, "sphere")) if k in self.cache]
+        space = tries[0].space if tries else relative_space(part, self.relations.of_part(part), tolerances=self.tolerances)
+        blocked_by: dict[str, list[str]] = {}
+        tried = []
+        for t in tries:
+            for d, blockers in t.tried:
+                blocked_by.setdefault(direction_label(d), sorted(set(blockers)))
+                tried.append(tuple(d))
+        if tried:
+            reason = "blocked"
+        elif any(len(t.space.directions) for t in tries) and not any(t.visible for t in tries):
+            reason = "not visible: every ray from the part enters another part"
+        else:
+            reason = "no direction to try"
+        return Unremoved(part=part, reason=reason, sdof=space.sdof, blocked_by=blocked_by, tried=tuple(tried))
+
+
+def plan(
+    assembly: Assembly,
+    relations: RelationalModel | None = None,
+    *,
+    tolerances: Tolerances = TOLERANCES,
+    interference: float = 0.0,
+    n_directions: int = 200,
+    n_samples: int = 160,
+    seed: int = 0,
+    up=(0.0, 0.0, 1.0),
+    max_candidates: int = 8,
+    progress=None,
+) -> Plan:
+    """Plan the disassembly of `assembly` by translations (paper algorithms 1–3).
+
+    Parameters
+    ----------
+    assembly : Assembly
+    relations : RelationalModel or None
+        Relations between the parts. None extracts them geometrically
+        (:func:`glare.relations.extract_relations`). They are hints: every removal is
+        collision-checked, and parts the relations hold are retried along the whole sphere.
+    tolerances : Tolerances
+        ``contact`` (touching is not colliding), ``angle_deg``, ``halfspace_eps``.
+    interference : float
+        Overlap depth (assembly units) ignored by the collision test: modelled threads and
+        small CAD overlaps. Pairs that already interpenetrate are handled without it (only
+        new penetration counts) and reported in ``Plan.interfering``.
+    n_directions : int
+        Fibonacci lattice size of a full-dimensional relative space.
+    n_samples : int
+        Surface samples per part for the visibility rays.
+    seed : int
+        Seeds every sample: the same input and seed give the same plan.
+    up : (3,) float or None
+        Preferred lifting direction: parts resting on others leave first, and ties between
+        directions go to the one closer to `up`. None plans without that preference.
+    max_candidates : int
+        Candidate directions (clusters) collision-checked per part and try (three times as
+        many in the whole-sphere fallback).
+    progress : callable or None
+        Called as ``progress(removed, total, part)`` after each removal.
+
+    Returns
+    -------
+    Plan
+        ``success`` is False when some part could not be removed; see ``unremoved``.
+
+    Raises
+    ------
+    InputError
+        For bad parameters, or relations naming parts the assembly lacks.
+    """
+    if not np.isfinite(interference) or interference < 0:
+        raise InputError(f"interference must be a finite length >= 0, got {interference}")
+    if int(n_directions) < 6:
+        raise InputError(f"n_directions must be at least 6, got {n_directions}")
+    if int(n_samples) < 1:
+        raise InputError(f"n_samples must be at least 1, got {n_samples}")
+    if up is not None:
+        up = np.asarray(up, dtype=np.float64).reshape(-1)
+        if up.shape != (3,) or not np.isfinite(up).all() or np.linalg.norm(up) < 1e-12:
+            raise InputError(f"up must be a non-zero 3-vector or None, got {up!r}")
+        up = up / np.linalg.norm(up)
+    t_start = time.perf_counter()
+    relations_s = 0.0
+    if relations is None:
+        from ..relations import extract_relations  # written in parallel; import on use
+
+        t0 = time.perf_counter()
+        relations = extract_relations(assembly, tolerances=tolerances)
+        relations_s = time.perf_counter() - t0
+    _check_relations(assembly, relations)
+    planner = _Planner(assembly, relations, tolerances=tolerances, interference=interference,
+                       n_directions=int(n_directions), n_samples=int(n_samples), seed=seed, up=up,
+                       max_candidates=int(max_candidates), progress=progress)
+    result = planner.run()
+    total = time.perf_counter() - t_start
+    t = planner.times
+    symbolic = max(total - relations_s - t["raycast_s"] - t["directions_s"] - t["collision_s"], 0.0)
+    timings = Timings(total_s=total, raycast_s=t["raycast_s"], directions_s=t["directions_s"],
+                      collision_s=t["collision_s"], symbolic_s=symbolic, relations_s=relations_s)
+    return replace(result, timings=timings, seed=int(seed))

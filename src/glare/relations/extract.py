@@ -1,0 +1,109 @@
+"""Assembly -> RelationalModel by geometric analysis (paper, section 3.2, training data).
+
+Pipeline per assembly: parts without faces get mesh patches
+(:func:`~glare.relations.mesh_patches.segment_patches`); threaded parts are the user's
+plus the detected ones (:mod:`~glare.relations.threads`); candidate pairs come from an
+R-tree and a BVH distance query (:mod:`~glare.relations.candidates`); each candidate
+pair's faces are matched (:mod:`~glare.relations.brep`).
+
+Tolerances: each part's deviation is ISO 2768 of its bounding-box diagonal in the
+chosen class; a pair accepts the sum of its two parts' deviations in plane distance and
+axis offset, so every relation survives each part being displaced by its own class bound.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from ..model.assembly import Assembly
+from ..model.relation import RelationalModel, RelationType
+from ..tolerances import TOLERANCES, Tolerances
+from .brep import face_table, match_pair
+from .candidates import candidate_pairs, part_tolerances
+from .mesh_patches import segment_patches
+from .threads import detect_threaded
+
+__all__ = ["extract_relations", "with_patches"]
+
+log = logging.getLogger(__name__)
+
+
+def with_patches(assembly: Assembly) -> Assembly:
+    """The assembly with mesh patches as faces on every part that has no faces."""
+    if all(p.faces for p in assembly.parts):
+        return assembly
+    parts = tuple(p if p.faces else segment_patches(p) for p in assembly.parts)
+    return Assembly(assembly.name, parts, assembly.units, assembly.source)
+
+
+def extract_relations(assembly: Assembly, *, tolerances: Tolerances = TOLERANCES, threaded=(),
+                      detect_threads: bool = True) -> RelationalModel:
+    """Congruent, concentric and screwed relations of an assembly, from its geometry.
+
+    Parameters
+    ----------
+    assembly : Assembly
+        Parts with B-rep faces, or bare meshes (segmented into patches here).
+    tolerances : Tolerances
+        ``iso_class`` sets the ISO 2768 class (f, m, c, v); ``angle_deg`` the parallelism
+        tolerance; ``fit_clearance`` the radial gap a hole may leave round its shaft.
+    threaded : str or iterable of str
+        Parts the user declares threaded: their concentric pairs that grip are screwed,
+        with confidence 1.
+    detect_threads : bool
+        Also suggest threaded parts from thread faces or fastener names and ISO metric
+        diameters; their screwed relations carry a lower confidence. (A shaft modelled
+        wider than its hole by more than any fit is screwed either way, with confidence 0.6.)
+
+    Returns
+    -------
+    RelationalModel
+        Relations in candidate-pair order. Face ids of parts that had no faces refer
+        to the patches of :func:`with_patches` (deterministic, so a caller can rebuild
+        them). ``threaded`` holds the user's and the
+        detected threaded parts.
+
+    Raises
+    ------
+    UnknownPartError
+        If `threaded` names a part the assembly does not have.
+
+    Examples
+    --------
+    >>> import trimesh
+    >>> from glare.model import Assembly, Part
+    >>> base = trimesh.creation.box((40, 40, 10))
+    >>> top = trimesh.creation.box((20, 20, 10))
+    >>> _ = top.apply_translation((0, 0, 10))
+    >>> model = extract_relations(Assembly("stack", (Part("base", base.vertices, base.faces),
+    ...                                               Part("top", top.vertices, top.faces))))
+    >>> [(r.type.value, r.parts, r.direction.round(6).tolist(), r.region.area) for r in model]
+    [('congruent', ('base', 'top'), [0.0, 0.0, -1.0], 400.0)]
+    """
+    threaded = (threaded,) if isinstance(threaded, str) else tuple(threaded)
+    for name in threaded:
+        assembly.part(name)  # raises UnknownPartError, with suggestions, for a wrong name
+    assembly = with_patches(assembly)
+    parts = assembly.parts
+    threads = {name: 1.0 for name in threaded}
+    if detect_threads:
+        for name, confidence in detect_threaded(parts, tolerances).items():
+            threads.setdefault(name, confidence)
+    margins = part_tolerances(parts, tolerances)
+    pairs = candidate_pairs(parts, margins, extra=tolerances.fit_clearance)
+    log.debug("%s: %d candidate pairs of %d parts", assembly.name, len(pairs), len(parts))
+    tables: dict[int, object] = {}
+    relations = []
+    for i, j in pairs:
+        for k in (i, j):
+            if k not in tables:
+                tables[k] = face_table(parts[k])
+        a, b = parts[i], parts[j]
+        relations.extend(match_pair(
+            a, b, tables[i], tables[j], float(margins[i] + margins[j]), tolerances,
+            (threads.get(a.name, 0.0), threads.get(b.name, 0.0)),
+        ))
+    # A screwed relation found from thread-like interference alone makes its shaft's part threaded.
+    interfering = {r.parts[0] for r in relations if r.type is RelationType.SCREWED}
+    return RelationalModel(tuple(relations), frozenset(threads) | interfering, tolerances, assembly.units)
+

@@ -1,0 +1,113 @@
+"""Which parts carry a thread.
+
+The user's word is final (confidence 1). Without it, a part is *detected* as threaded,
+with a lower confidence, when
+
+- one of its faces is a modelled thread: a face flagged ``helical`` by the reader, or a
+  B-spline face that winds all the way round an axis of the part within a thin radial
+  band (a thread's flanks), or
+- its name says it is a fastener (screw, bolt, nut, stud, threaded rod, ...) and it has
+  a cylinder at an ISO metric diameter: a shaft at the nominal diameter for screws, a
+  bore at the nominal or minor diameter for nuts.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from ..model.assembly import Part, SurfaceType
+from ..tolerances import Tolerances
+
+__all__ = ["ISO_METRIC_COARSE", "DETECTED_CONFIDENCE", "thread_evidence", "detect_threaded"]
+
+#: ISO 261 coarse series: nominal diameter d (mm) -> pitch P (mm).
+ISO_METRIC_COARSE = {
+    1.0: 0.25, 1.2: 0.25, 1.4: 0.3, 1.6: 0.35, 2.0: 0.4, 2.5: 0.45, 3.0: 0.5, 3.5: 0.6,
+    4.0: 0.7, 5.0: 0.8, 6.0: 1.0, 8.0: 1.25, 10.0: 1.5, 12.0: 1.75, 14.0: 2.0, 16.0: 2.0,
+    18.0: 2.5, 20.0: 2.5, 22.0: 2.5, 24.0: 3.0, 27.0: 3.0, 30.0: 3.5, 33.0: 3.5, 36.0: 4.0,
+    42.0: 4.5, 48.0: 5.0, 56.0: 5.5, 64.0: 6.0,
+}
+#: A modelled thread face is strong evidence; a name and a diameter are a guess; a
+#: shaft modelled wider than its hole (by more than any fit) is a guess from geometry alone.
+DETECTED_CONFIDENCE = {"thread_face": 0.9, "fastener_name": 0.7, "interference": 0.6}
+
+_FASTENER = re.compile(
+    r"screw|bolt|thread|gewinde|schraube|mutter|(?<![a-z])(?:nut|stud)s?(?![a-z])|"
+    r"(?<![a-z0-9])m\d+(?:[.,]\d+)?(?:x\d+)?(?![a-z0-9])",
+    re.IGNORECASE,
+)
+
+
+def _iso_diameters() -> np.ndarray:
+    nominal = np.array(list(ISO_METRIC_COARSE))
+    pitch = np.array(list(ISO_METRIC_COARSE.values()))
+    # Minor diameter of the internal thread: d - 1.0825 P (ISO 724).
+    return np.concatenate([nominal, nominal - 1.0825 * pitch])
+
+
+_ISO_DIAMETERS = _iso_diameters()
+
+
+def _is_metric(diameter: float, tol: float) -> bool:
+    return bool(np.min(np.abs(_ISO_DIAMETERS - diameter)) <= max(tol, 0.02 * diameter))
+
+
+def _winds_round(vertices: np.ndarray, point: np.ndarray, axis: np.ndarray) -> bool:
+    """True when `vertices` (k, 3) fill every 30° sector round the axis in a thin radial band."""
+    rel = vertices - point
+    along = rel @ axis
+    radial = rel - np.outer(along, axis)
+    r = np.linalg.norm(radial, axis=1)
+    if len(r) < 12 or r.max() <= 0 or (r.max() - r.min()) > 0.3 * r.max():
+        return False
+    if np.ptp(along) < 0.5 * r.max():
+        return False
+    u = np.cross(axis, np.eye(3)[int(np.argmin(np.abs(axis)))])
+    u /= np.linalg.norm(u)
+    v = np.cross(axis, u)
+    angle = np.arctan2(radial @ v, radial @ u)
+    sectors = np.unique(np.floor((angle + np.pi) / (np.pi / 6)).astype(int) % 12)
+    return len(sectors) == 12
+
+
+def thread_evidence(part: Part, tolerances: Tolerances) -> str | None:
+    """Why `part` looks threaded: ``"thread_face"``, ``"fastener_name"``, or None."""
+    cylinders = [f for f in part.faces if f.surface is SurfaceType.CYLINDER and np.isfinite(f.radius)]
+    if any(f.helical for f in part.faces):
+        return "thread_face"
+    freeform = [f for f in part.faces if f.surface is SurfaceType.BSPLINE and f.triangles[1] > f.triangles[0]]
+    if freeform and cylinders:
+        for face in freeform:
+            start, stop = face.triangles
+            verts = part.vertices[np.unique(part.triangles[start:stop])]
+            if any(_winds_round(verts, c.origin, c.direction) for c in cylinders):
+                return "thread_face"
+    if _FASTENER.search(part.name) and cylinders:
+        tol = tolerances.linear(part.diagonal)
+        if any(_is_metric(2.0 * c.radius, tol) for c in cylinders):
+            return "fastener_name"
+    return None
+
+
+def detect_threaded(parts, tolerances: Tolerances) -> dict[str, float]:
+    """Detected threaded parts with the confidence of the evidence.
+
+    Parameters
+    ----------
+    parts : sequence of Part
+        With faces (B-rep or patches).
+    tolerances : Tolerances
+
+    Returns
+    -------
+    dict of str to float
+        Part name -> confidence in (0, 1).
+    """
+    out = {}
+    for part in parts:
+        reason = thread_evidence(part, tolerances)
+        if reason is not None:
+            out[part.name] = DETECTED_CONFIDENCE[reason]
+    return out

@@ -1,0 +1,204 @@
+"""Editing, undo, journal recovery and lossless saving of one relations file."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from glare.annotate import AnnotationSession, backup_path, journal_path
+from glare.errors import EditConflictError, InputError, RelationsFileError, UnknownPartError
+from glare.io import read_relations, relations_to_dict
+from glare.model import SurfaceType
+
+from .helpers import face_where
+
+
+def _add_block_plate(session):
+    block, plate = session.assembly.part("block"), session.assembly.part("plate")
+    return session.apply({"op": "add", "part_a": "block", "face_a": face_where(block, SurfaceType.PLANE, (0, 0, -1)),
+                          "part_b": "plate", "face_b": face_where(plate, SurfaceType.PLANE, (0, 0, 1))}, session.version)
+
+
+def test_edits_record_the_user_as_source(assembly, relations_file):
+    s = AnnotationSession.open(assembly, relations_file)
+    assert [r["status"] for r in s.state()["relations"]] == ["pending", "pending", "pending"]
+    assert s.state()["relations"][2]["uncertain"]  # learned, confidence 0.31
+    s.apply({"op": "confirm", "id": "r0"}, 0)
+    s.apply({"op": "set_type", "id": "r1", "type": "screwed"}, 1)
+    s.apply({"op": "reject", "id": "r2"}, 2)
+    _add_block_plate(s)
+    s.apply({"op": "threaded", "part": "peg", "value": True}, 4)
+    model = s.model()
+    assert [r.source.value for r in model] == ["user", "user", "user"]
+    assert [r.type.value for r in model] == ["congruent", "screwed", "congruent"]
+    assert model.threaded == {"peg"}
+    assert ("peg", "block") not in [r.parts for r in model]
+
+
+def test_undo_and_redo(assembly, relations_file):
+    s = AnnotationSession.open(assembly, relations_file)
+    s.apply({"op": "reject", "id": "r0"}, 0)
+    s.apply({"op": "threaded", "part": "peg", "value": True}, 1)
+    s.apply({"op": "undo"}, 2)
+    assert s.model().threaded == set() and len(s.model()) == 2
+    s.apply({"op": "undo"}, 3)
+    assert len(s.model()) == 3
+    s.apply({"op": "redo"}, 4)
+    assert len(s.model()) == 2
+    s.apply({"op": "redo"}, 5)
+    assert s.model().threaded == {"peg"}
+    with pytest.raises(InputError, match="nothing to redo"):
+        s.apply({"op": "redo"}, 6)
+    s.apply({"op": "undo"}, 6)
+    s.apply({"op": "reject", "id": "r1"}, 7)  # a new edit clears what could be redone
+    assert not s.state()["can_redo"]
+
+
+def test_save_is_atomic_and_keeps_a_backup_of_the_previous_version(assembly, relations_file, monkeypatch):
+    original = relations_file.read_text()
+    s = AnnotationSession.open(assembly, relations_file)
+    s.apply({"op": "reject", "id": "r2"}, 0)
+    s.save(1)
+    first = relations_file.read_text()
+    assert len(json.loads(first)["relations"]) == 2
+    assert backup_path(relations_file).read_text() == original
+    s.apply({"op": "threaded", "part": "peg", "value": True}, 1)
+    s.save(2)
+    assert backup_path(relations_file).read_text() == first  # the backup is the version the save replaced
+    assert read_relations(relations_file, assembly).threaded == {"peg"}
+
+    # A save that dies before the rename leaves the file as it was and no temporary file behind.
+    s.apply({"op": "reject", "id": "r0"}, 2)
+    before = relations_file.read_text()
+
+    def crash(src, dst):
+        raise OSError("disk unplugged")
+
+    monkeypatch.setattr(os, "replace", crash)
+    with pytest.raises(OSError, match="unplugged"):
+        s.save(3)
+    monkeypatch.undo()
+    assert relations_file.read_text() == before
+    assert sorted(p.name for p in relations_file.parent.iterdir() if p.suffix == ".tmp") == []
+
+
+def test_unsaved_edits_come_back_after_a_crash(assembly, relations_file):
+    s = AnnotationSession.open(assembly, relations_file)
+    s.apply({"op": "reject", "id": "r2"}, 0)
+    _add_block_plate(s)
+    s.apply({"op": "threaded", "part": "peg", "value": True}, 2)
+    s.apply({"op": "undo"}, 3)
+    s.apply({"op": "set_type", "id": "r1", "type": "screwed"}, 4)
+    expected = relations_to_dict(s.model())
+    del s  # the server dies without saving
+    with journal_path(relations_file).open("a") as handle:
+        handle.write('{"version": 5, "op": {"op": "rej')  # torn by the crash
+    again = AnnotationSession.open(assembly, relations_file)
+    assert again.restored == 5
+    assert any("restored 5 unsaved edit" in m for m in again.messages)
+    assert relations_to_dict(again.model()) == expected
+    assert again.state()["dirty"]
+    again.save(again.version)
+    assert AnnotationSession.open(assembly, relations_file).restored == 0
+
+
+def test_a_journal_for_another_version_of_the_file_is_set_aside(assembly, relations_file):
+    s = AnnotationSession.open(assembly, relations_file)
+    s.apply({"op": "reject", "id": "r2"}, 0)
+    relations_file.write_text(relations_file.read_text().replace('"learned"', '"user"'))
+    again = AnnotationSession.open(assembly, relations_file)
+    assert again.restored == 0 and len(again.model()) == 3
+    assert any("not applied" in m for m in again.messages)
+    assert list(relations_file.parent.glob("*.orphan"))
+
+
+def test_stale_edit_from_a_second_tab_is_refused(assembly, relations_file):
+    s = AnnotationSession.open(assembly, relations_file)
+    tab_a = tab_b = s.version
+    s.apply({"op": "reject", "id": "r2"}, tab_a)
+    with pytest.raises(EditConflictError, match="another tab; reload"):
+        s.apply({"op": "confirm", "id": "r2"}, tab_b)
+    with pytest.raises(EditConflictError):
+        s.save(tab_b)
+    assert s.state()["relations"][2]["status"] == "rejected"
+
+
+def test_save_refuses_when_the_file_changed_on_disk(assembly, relations_file):
+    mine = AnnotationSession.open(assembly, relations_file)
+    other = AnnotationSession.open(assembly, relations_file.with_name("elsewhere.json"))  # unrelated file
+    theirs_text = relations_file.read_text().replace('"threaded": []', '"threaded": ["block"]')
+    relations_file.write_text(theirs_text)
+    mine.apply({"op": "reject", "id": "r0"}, 0)
+    with pytest.raises(EditConflictError, match="changed by another program"):
+        mine.save(1)
+    assert relations_file.read_text() == theirs_text
+    assert other.state()["relations"] == []
+
+
+@pytest.mark.parametrize(
+    ("op", "error", "match"),
+    [
+        ({"op": "confirm", "id": "r99"}, InputError, "no relation with id"),
+        ({"op": "threaded", "part": "nut", "value": True}, UnknownPartError, "no part 'nut'"),
+        ({"op": "threaded", "part": "peg", "value": "yes"}, InputError, "true or false"),
+        ({"op": "set_type", "id": "r0", "type": "glued"}, InputError, "unknown relation type"),
+        ({"op": "add", "part_a": "block"}, InputError, "face_a"),
+        ({"op": "explode"}, InputError, "unknown edit"),
+    ],
+)
+def test_bad_edits_change_nothing(assembly, relations_file, op, error, match):
+    s = AnnotationSession.open(assembly, relations_file)
+    before = s.state()
+    with pytest.raises(error, match=match):
+        s.apply(op, 0)
+    assert s.state() == before
+
+
+def test_a_broken_relations_file_is_a_clear_error(assembly, tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(RelationsFileError, match="not valid JSON"):
+        AnnotationSession.open(assembly, bad)
+    bad.write_text(json.dumps({"format": "glare.relations/1", "relations": [
+        {"type": "congruent", "parts": ["peg", "ghost"], "origin": [0, 0, 0], "direction": [0, 0, 1]}]}))
+    with pytest.raises(RelationsFileError, match="unknown part 'ghost'"):
+        AnnotationSession.open(assembly, bad)
+
+
+def test_a_new_file_is_created_on_first_save(assembly, tmp_path):
+    path = tmp_path / "new.relations.json"
+    s = AnnotationSession.open(assembly, path)
+    _add_block_plate(s)
+    s.save(1)
+    assert len(read_relations(path, assembly)) == 1
+    assert not backup_path(path).exists()
+
+
+def test_an_edit_that_cannot_be_journaled_is_taken_back(assembly, relations_file, monkeypatch):
+    s = AnnotationSession.open(assembly, relations_file)
+    before = s.state()
+
+    def full_disk(fd):
+        raise OSError("no space left on device")
+
+    monkeypatch.setattr(os, "fsync", full_disk)
+    with pytest.raises(OSError, match="no space"):
+        s.apply({"op": "reject", "id": "r0"}, 0)
+    monkeypatch.undo()
+    assert s.state() == before
+    s.apply({"op": "reject", "id": "r0"}, 0)
+    assert s.version == 1
+    assert AnnotationSession.open(assembly, relations_file).restored == 1
+
+
+def test_a_read_only_folder_is_a_clear_error(assembly, relations_file, monkeypatch):
+    import glare.annotate.session as session_module
+
+    def read_only(path, text):
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr(session_module, "atomic_write_text", read_only)
+    with pytest.raises(InputError, match="cannot keep the edit journal.*Permission denied"):
+        AnnotationSession.open(assembly, relations_file)

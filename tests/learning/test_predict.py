@@ -1,0 +1,75 @@
+"""Relation extraction from labelled points."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("torch")
+
+from glare import examples
+from glare.learning.data import SampleConfig, sample_pair
+from glare.learning.predict import extract_learned_relations, relations_from_labels
+from glare.learning.train import RelationSegmenter
+from glare.relations.metrics import compare
+
+
+def _from_truth_labels(assembly, truth, config=SampleConfig()):
+    predicted = []
+    for a, b in sorted({tuple(r.parts) for r in truth.relations}):
+        pair = sample_pair(assembly, [a], [b], config, np.random.default_rng(0), truth.between(a, b))
+        predicted += relations_from_labels(assembly, pair, pair.labels)
+    return predicted
+
+
+@pytest.mark.parametrize("name", ["bolted_plate", "angled_slot", "peg_in_hole", "stack"])
+def test_perfect_labels_recover_the_true_relations(name):
+    assembly, truth = examples.load(name), examples.truth(name)
+    predicted = _from_truth_labels(assembly, truth)
+    scores = compare(predicted, truth)
+    assert scores["all"]["recall"] == 1.0, scores["missed"]
+    assert scores["all"]["precision"] == 1.0, scores["extra"]
+    assert all(r.source.value == "learned" and r.confidence == 1.0 for r in predicted)
+
+
+def test_hand_made_pairs(pin_in_plate, stacked_boxes):
+    for assembly, truth in (pin_in_plate, stacked_boxes):
+        scores = compare(_from_truth_labels(assembly, truth), truth)
+        assert scores["all"]["recall"] == 1.0 and scores["all"]["precision"] == 1.0
+
+
+def test_confidence_is_the_mean_class_probability(stacked_boxes):
+    assembly, truth = stacked_boxes
+    pair = sample_pair(assembly, ["top"], ["base"], SampleConfig(), np.random.default_rng(0), truth.relations)
+    probs = np.eye(4)[pair.labels] * 0.7
+    probs[:, 0] += 0.3 * (pair.labels != 0)
+    probs[pair.labels == 0, 0] = 1.0
+    (relation,) = relations_from_labels(assembly, pair, probs)
+    assert relation.confidence == pytest.approx(0.7)
+
+
+def test_no_labels_no_relations(stacked_boxes):
+    assembly, truth = stacked_boxes
+    pair = sample_pair(assembly, ["top"], ["base"], SampleConfig(), np.random.default_rng(0))
+    assert relations_from_labels(assembly, pair, np.zeros(len(pair.xyz), int)) == []
+
+
+def test_extract_learned_relations_runs_with_an_untrained_model(stacked_boxes):
+    assembly, _ = stacked_boxes
+    config = SampleConfig(n_points=256, n_centres=(64, 16, 4), k=(16, 8, 4))
+    seg = RelationSegmenter(widths=(8, 16, 32), threads=1).initialize(config)
+    model = extract_learned_relations(assembly, segmenter=seg)
+    assert all(r.source.value == "learned" for r in model.relations)
+    assert all(set(r.parts) == {"top", "base"} for r in model.relations)
+
+
+def test_screw_shafts_are_marked_threaded():
+    from glare.learning.predict import _extract
+    from glare.tolerances import TOLERANCES
+
+    assembly, truth = examples.load("bolted_plate"), examples.truth("bolted_plate")
+    threaded = set()
+    for relation in truth.relations:
+        if relation.type.value == "screwed":
+            a, b = relation.parts
+            pair = sample_pair(assembly, [a], [b], SampleConfig(), np.random.default_rng(0), [relation])
+            threaded |= _extract(assembly, pair, pair.labels, TOLERANCES)[1]
+    assert threaded == set(truth.threaded)

@@ -1,0 +1,50 @@
+import logging
+
+import numpy as np
+
+from glare.model import Step
+from glare.optimize import precedence_matrix, respects
+from glare.optimize.precedence import AFTER, LEVELS, transitive_closure
+
+
+def _step(i, part, level=0, subgraph=0, after=()):
+    return Step(i, part, level, "fits", (0, 0, 1), 1.0, subgraph=subgraph, after=after)
+
+
+def test_after_records_give_precedences_and_ignore_unremoved_parts():
+    steps = [_step(0, "a"), _step(1, "b", after=("a", "base")), _step(2, "c", after=("b",))]
+    before, rule = precedence_matrix(steps)
+    assert rule == AFTER
+    # closed: a before c through b
+    assert before.astype(int).tolist() == [[0, 1, 1], [0, 0, 1], [0, 0, 0]]
+
+
+def test_after_contradicting_the_plan_falls_back_to_levels(caplog):
+    steps = [_step(0, "a", level=0, after=("b",)), _step(1, "b", level=0), _step(2, "c", level=1)]
+    with caplog.at_level(logging.WARNING):
+        before, rule = precedence_matrix(steps)
+    assert rule == LEVELS and "inconsistent" in caplog.text
+    assert not before[0, 1] and not before[1, 0]       # same level: free
+    assert before[0, 2] and before[1, 2]               # later level: after both
+
+
+def test_levels_rule_keeps_order_across_groups_only():
+    steps = [_step(0, "a", 0), _step(1, "b", 1), _step(2, "c", 0), _step(3, "d", 0, subgraph=1)]
+    before, rule = precedence_matrix(steps)
+    assert rule == LEVELS
+    assert before[0, 1] and before[1, 2]               # group changes keep the plan's order
+    assert before[0, 2]                                # ... and closure keeps a before c
+    assert before[2, 3] and not before[3, 2]
+    assert respects([0, 1, 2, 3], before)
+    assert not respects([1, 0, 2, 3], before)
+
+
+def test_no_after_no_levels_means_free_order():
+    steps = [_step(i, p) for i, p in enumerate("abc")]
+    before, _ = precedence_matrix(steps)
+    assert not before.any()
+
+
+def test_transitive_closure_of_a_chain():
+    chain = np.eye(4, k=1, dtype=bool)
+    assert transitive_closure(chain).sum() == 6

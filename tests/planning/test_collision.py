@@ -1,0 +1,48 @@
+"""Translation sweeps of the planner: contact tolerance, thin bars, overlapping pairs."""
+
+import numpy as np
+
+from glare import examples
+from glare.planning.collision import CollisionWorld, inset_vertices
+
+import trimesh
+
+
+def test_resting_contact_is_not_a_collision(two_boxes):
+    world = CollisionWorld(two_boxes)
+    assert not world.interfering
+    assert world.sweep("b", (0, 0, 1), ["a", "c"]).free
+    # Sliding along the contact face is free; pushing into the neighbour is not.
+    assert world.sweep("b", (0, 1, 0), ["a", "c"]).free
+    blocked = world.sweep("b", (0, 0, -1), ["a", "c"])
+    assert not blocked.free and blocked.blockers == ("a",)
+    assert world.sweep("a", (1, 0, 0), ["b", "c"]).blockers == ("c",)
+
+
+def test_clear_distance_is_the_travel_past_every_obstacle(two_boxes):
+    world = CollisionWorld(two_boxes)
+    assert world.sweep("a", (0, 0, -1), ["b", "c"]).distance == 0.0
+    assert np.isclose(world.clear_distance("a", (1, 0, 0), ["b", "c"]), 20.0)
+
+
+def test_linked_bars_are_caught_without_time_steps():
+    # Sampled steps of half a part's length jump over the 4 mm bars of these links.
+    world = CollisionWorld(examples.load("interlocked"))
+    for d in ([1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1], [0.186, -0.982, 0.037]):
+        d = np.asarray(d, float) / np.linalg.norm(d)
+        assert not world.sweep("link_a", d, ["link_b"]).free, d
+
+
+def test_screw_overlapping_its_hole_leaves_along_the_axis_only(screw_in_block):
+    assembly, _ = screw_in_block
+    world = CollisionWorld(assembly)
+    assert world.interfering == frozenset({frozenset({"screw", "block"})})
+    assert world.sweep("screw", (0, 0, 1), ["block"]).free
+    assert not world.sweep("screw", (1, 0, 0), ["block"]).free
+    assert not world.sweep("screw", (0, 0, -1), ["block"]).free
+
+
+def test_inset_moves_every_face_of_a_corner_inward():
+    cube = trimesh.creation.box(extents=(2, 2, 2))
+    moved = inset_vertices(cube, 0.1)
+    assert np.allclose(np.abs(moved), 0.9)

@@ -1,0 +1,35 @@
+"""glare relations: table, file, picture, errors."""
+
+from glare import examples
+from glare.cli import main
+from glare.io import read_relations
+from glare.io.meshes import write_mesh_folder
+
+
+def test_writes_relations_file_and_png(tmp_path, capsys):
+    out, png = tmp_path / "r.json", tmp_path / "r.png"
+    path = examples.path("bolted_plate")
+    assert main(["relations", str(path), "-o", str(out), "--png", str(png), "--threaded", "screw"]) == 0
+    text = capsys.readouterr().out
+    assert "screw#4" in text and "screwed" in text
+    model = read_relations(out, examples.load("bolted_plate"))
+    assert model.counts() == {"congruent": 5, "concentric": 4, "screwed": 4}
+    assert "screw" in model.threaded
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_mesh_folder_and_tolerance_class(tmp_path):
+    write_mesh_folder(examples.load("peg_in_hole"), tmp_path / "meshes")
+    out = tmp_path / "r.json"
+    assert main(["relations", str(tmp_path / "meshes"), "-o", str(out), "--tolerance", "v"]) == 0
+    model = read_relations(out)
+    assert model.tolerances.iso_class.value == "v"
+    assert model.counts()["concentric"] == 1
+
+
+def test_unknown_threaded_part_is_an_error_without_traceback(tmp_path, capsys):
+    code = main(["relations", str(examples.path("stack")), "-o", str(tmp_path / "r.json"), "--threaded", "bolt"])
+    assert code != 0
+    err = capsys.readouterr().err
+    assert "no part 'bolt'" in err and "Traceback" not in err
+    assert not (tmp_path / "r.json").exists()

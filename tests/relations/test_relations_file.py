@@ -1,0 +1,78 @@
+"""glare.relations/1 files: round trip, and every bad file rejected with the relation's index."""
+
+import json
+
+import numpy as np
+import pytest
+
+from glare import examples
+from glare.errors import RelationsFileError
+from glare.io import read_relations, write_relations
+from glare.io.relations_json import relations_from_dict
+
+
+def _doc(*relations, threaded=()):
+    good = {"type": "congruent", "parts": ["plate", "base"], "origin": [0, 0, 20], "direction": [0, 0, 1]}
+    return {"format": "glare.relations/1", "units": "mm", "threaded": list(threaded),
+            "relations": [good, *relations]}
+
+
+def test_round_trip_keeps_everything(extracted, tmp_path):
+    assembly, model = extracted("bolted_plate")
+    path = write_relations(model, tmp_path / "r.json")
+    back = read_relations(path, assembly)
+    assert back.threaded == model.threaded and back.tolerances.iso_class == model.tolerances.iso_class
+    assert len(back) == len(model)
+    for a, b in zip(model, back):
+        assert (a.type, a.parts, a.faces, a.source) == (b.type, b.parts, b.faces, b.source)
+        np.testing.assert_allclose(a.origin, b.origin, atol=1e-8)
+        np.testing.assert_allclose(a.direction, b.direction, atol=1e-8)
+        assert a.region.area == pytest.approx(b.region.area)
+        assert a.confidence == pytest.approx(b.confidence) and a.clearance == pytest.approx(b.clearance)
+        if a.region.polygon is not None:
+            np.testing.assert_allclose(a.region.polygon, b.region.polygon, atol=1e-8)
+        else:
+            assert a.region.interval == pytest.approx(b.region.interval)
+            assert a.region.radius == pytest.approx(b.region.radius)
+
+
+BAD = [
+    ({"type": "glued", "parts": ["plate", "base"], "origin": [0, 0, 0], "direction": [0, 0, 1]}, "unknown relation type"),
+    ({"type": "congruent", "parts": ["plate", "lid"], "origin": [0, 0, 0], "direction": [0, 0, 1]}, "unknown part 'lid'"),
+    ({"type": "congruent", "parts": ["plate", "base"], "origin": [0, 0, 0], "direction": [0, 0, 0]}, "zero vector"),
+    ({"type": "congruent", "parts": ["plate", "base"], "origin": [0, 0, 0], "direction": [0, float("nan"), 1]},
+     "finite"),
+    ({"type": "screwed", "parts": ["screw", "screw"], "origin": [0, 0, 0], "direction": [0, 0, 1]},
+     "two different parts"),
+    ({"type": "concentric", "parts": ["screw"], "origin": [0, 0, 0], "direction": [0, 0, 1]}, "two part names"),
+    ({"type": "concentric", "parts": ["screw", "plate"], "origin": [0, 0, 0]}, "missing field 'direction'"),
+    ({"type": "concentric", "parts": ["screw", "plate"], "origin": [0, 0], "direction": [0, 0, 1]}, "origin"),
+]
+
+
+@pytest.mark.parametrize("bad,message", BAD, ids=[m for _, m in BAD])
+def test_bad_relation_rejected_with_index_and_reason(bad, message):
+    with pytest.raises(RelationsFileError, match=rf"relation 1: .*{message}"):
+        relations_from_dict(_doc(bad), examples.load("bolted_plate"))
+
+
+def test_bad_relation_in_file_names_the_file(tmp_path):
+    path = tmp_path / "bad.json"
+    bad = {"type": "congruent", "parts": ["plate", "base"], "origin": [0, 0, 0], "direction": [0, 0, 0]}
+    path.write_text(json.dumps(_doc(bad)))
+    with pytest.raises(RelationsFileError, match=r"bad\.json: relation 1: .*zero"):
+        read_relations(path, examples.load("bolted_plate"))
+
+
+def test_unknown_threaded_part_rejected():
+    with pytest.raises(RelationsFileError, match="'threaded' names unknown part 'bolt'"):
+        relations_from_dict(_doc(threaded=["bolt"]), examples.load("bolted_plate"))
+
+
+@pytest.mark.parametrize("text,message", [("{not json", "not valid JSON"),
+                                          ('{"format": "glare.plan/1"}', "'format' must be")])
+def test_not_a_relations_file(tmp_path, text, message):
+    path = tmp_path / "x.json"
+    path.write_text(text)
+    with pytest.raises(RelationsFileError, match=message):
+        read_relations(path)
