@@ -22,7 +22,8 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["ToleranceClass", "ISO2768_LENGTHS", "ISO2768_TABLE", "tolerance", "Tolerances", "TOLERANCES"]
+__all__ = ["ToleranceClass", "ISO2768_LENGTHS", "ISO2768_TABLE", "tolerance", "ClearanceSeries", "ISO273_TABLE",
+           "clearance_hole", "Tolerances", "TOLERANCES"]
 
 
 class ToleranceClass(enum.StrEnum):
@@ -75,6 +76,68 @@ def tolerance(length: float, cls: str | ToleranceClass = "m") -> float:
     return float(value)
 
 
+class ClearanceSeries(enum.StrEnum):
+    """ISO 273 series of clearance holes for bolts and screws (hole tolerance H12, H13, H14)."""
+
+    FINE = "fine"
+    MEDIUM = "medium"
+    COARSE = "coarse"
+
+
+#: ISO 273 clearance hole diameters (mm): thread size d -> (fine, medium, coarse).
+ISO273_TABLE: dict[float, tuple[float, float, float]] = {
+    1.0: (1.1, 1.2, 1.3), 1.2: (1.3, 1.4, 1.5), 1.4: (1.5, 1.6, 1.8), 1.6: (1.7, 1.8, 2.0),
+    2.0: (2.2, 2.4, 2.6), 2.5: (2.7, 2.9, 3.1), 3.0: (3.2, 3.4, 3.6), 3.5: (3.7, 3.9, 4.2),
+    4.0: (4.3, 4.5, 4.8), 5.0: (5.3, 5.5, 5.8), 6.0: (6.4, 6.6, 7.0), 7.0: (7.4, 7.6, 8.0),
+    8.0: (8.4, 9.0, 10.0), 10.0: (10.5, 11.0, 12.0), 12.0: (13.0, 13.5, 14.5), 14.0: (15.0, 15.5, 16.5),
+    16.0: (17.0, 17.5, 18.5), 18.0: (19.0, 20.0, 21.0), 20.0: (21.0, 22.0, 24.0), 22.0: (23.0, 24.0, 26.0),
+    24.0: (25.0, 26.0, 28.0), 27.0: (28.0, 30.0, 32.0), 30.0: (31.0, 33.0, 35.0), 33.0: (34.0, 36.0, 38.0),
+    36.0: (37.0, 39.0, 42.0), 39.0: (40.0, 42.0, 45.0), 42.0: (43.0, 45.0, 48.0), 45.0: (46.0, 48.0, 52.0),
+    48.0: (50.0, 52.0, 56.0), 52.0: (54.0, 56.0, 62.0), 56.0: (58.0, 62.0, 66.0), 60.0: (62.0, 66.0, 70.0),
+    64.0: (66.0, 70.0, 74.0),
+}
+_ISO273_D = np.array(list(ISO273_TABLE))
+_ISO273_GAP = np.array(list(ISO273_TABLE.values())) - _ISO273_D[:, None]  # (n, 3) diametral clearance
+
+
+def _as_series(series: str | ClearanceSeries) -> ClearanceSeries:
+    try:
+        return ClearanceSeries(str(series).lower())
+    except ValueError:
+        raise InputError(f"unknown ISO 273 series {series!r}; use one of fine, medium, coarse") from None
+
+
+def clearance_hole(diameter: float, series: str | ClearanceSeries = "medium") -> float:
+    """ISO 273 clearance hole diameter (mm) for a bolt of nominal `diameter` (mm).
+
+    Between the table's thread sizes the diametral clearance is interpolated linearly, so
+    any shaft diameter gets one (it is about 0.06 d in the medium series and 0.1 d in the
+    coarse one). Below M1 it scales with the diameter; above M64 it stays M64's, as the
+    standard's grows only slowly there (medium: 6 mm at M64, 7 mm at M100).
+
+    Raises
+    ------
+    InputError
+        For an unknown series or a negative or NaN diameter.
+
+    Examples
+    --------
+    >>> clearance_hole(12.0, "medium")
+    13.5
+    >>> round(clearance_hole(11.0, "fine"), 3)
+    11.75
+    """
+    column = list(ClearanceSeries).index(_as_series(series))
+    if not np.isfinite(diameter) or diameter < 0:
+        raise InputError(f"bolt diameter must be a finite non-negative number, got {diameter}")
+    gaps = _ISO273_GAP[:, column]
+    if diameter < _ISO273_D[0]:
+        gap = gaps[0] * diameter / _ISO273_D[0]
+    else:
+        gap = np.interp(diameter, _ISO273_D, gaps)
+    return float(diameter + gap)
+
+
 @dataclass(frozen=True, slots=True)
 class Tolerances:
     """Frozen set of every tolerance a stage needs. Pass it down; never mutate a global.
@@ -94,9 +157,13 @@ class Tolerances:
     zero: float = 1e-9
     #: Slack ε on the half-space constraint d·n ≥ −ε of congruent contacts; admits sliding.
     halfspace_eps: float = 1e-6
+    #: ISO 273 series whose clearance holes still count as a fit (concentric): a bolt in a
+    #: medium-series hole is located by it; a looser hole is a pass-through, not a relation.
+    clearance_series: ClearanceSeries = ClearanceSeries.MEDIUM
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "iso_class", _as_class(self.iso_class))
+        object.__setattr__(self, "clearance_series", _as_series(self.clearance_series))
         for name in ("angle_deg", "fit_clearance", "contact", "zero", "halfspace_eps"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
@@ -105,6 +172,16 @@ class Tolerances:
     def linear(self, length: float) -> float:
         """ISO 2768 deviation of this class for a part of characteristic `length`."""
         return tolerance(length, self.iso_class)
+
+    def radial_clearance(self, diameter: float) -> float:
+        """Largest radial gap (mm) a hole may leave round a shaft of `diameter` (mm) in a fit.
+
+        ``max(fit_clearance, ISO 273 clearance / 2)`` in ``clearance_series``: a constant
+        floor for small fits, and the standard's clearance, which grows with the diameter
+        (medium M12: 0.75 mm), for bolts. The ISO 2768 deviations of the two diameters
+        come on top of this, where a caller compares modelled radii.
+        """
+        return max(self.fit_clearance, (clearance_hole(diameter, self.clearance_series) - diameter) / 2.0)
 
     def with_class(self, cls: str | ToleranceClass) -> "Tolerances":
         return replace(self, iso_class=_as_class(cls))

@@ -55,8 +55,6 @@ def _across_washer(relation, truth) -> bool:
     return relation.type.value == "congruent" and any(w.startswith("washer") for w in between)
 
 
-@pytest.mark.xfail(strict=True, reason="glare.relations accepts a plane pair within the pair's ISO 2768 "
-                   "deviation even when a thinner washer lies between them (ISO 7089 M4: 0.8 mm)")
 def test_extraction_sees_no_contact_across_a_thin_washer(samples, written):
     extract = pytest.importorskip("glare.relations")
     gen = samples["flange"]

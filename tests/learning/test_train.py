@@ -112,3 +112,19 @@ def test_exported_checkpoint_predicts_like_the_best_weights(tmp_path, pin_in_pla
     assert (tmp_path / "ship.pt").stat().st_size < (tmp_path / "full.pt").stat().st_size
     pair = sample_pair(assembly, ["pin"], ["plate"], CONFIG, np.random.default_rng(0))
     assert np.allclose(full.predict_proba(pair), small.predict_proba(pair), atol=1e-6)
+
+
+def test_fit_checkpoint_and_resume(tmp_path, pin_in_plate, stacked_boxes):
+    from glare.learning.data import PairDataset, build_dataset
+
+    build_dataset([pin_in_plate, stacked_boxes], tmp_path / "d", config=CONFIG, fractions=(1.0, 0.0, 0.0),
+                  augment=False, negatives=0)
+    data = PairDataset(tmp_path / "d", "train")
+    saved = []
+    seg = RelationSegmenter(widths=(8, 16, 32), epochs=1, batch_size=2, threads=1)
+    seg.fit(data, validation=data, on_epoch=lambda m, r: saved.append(m.save(tmp_path / "m.pt")))
+    assert seg.epoch_ == 1 and len(saved) == 1 and "val_miou" in seg.history_[0]
+    again = RelationSegmenter.load(tmp_path / "m.pt")
+    again.epochs = 2
+    again.fit(data, warm_start=True)
+    assert again.epoch_ == 2 and [h["epoch"] for h in again.history_] == [1, 2]

@@ -33,3 +33,15 @@ def test_unknown_threaded_part_is_an_error_without_traceback(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "no part 'bolt'" in err and "Traceback" not in err
     assert not (tmp_path / "r.json").exists()
+
+
+def test_clearance_series_decides_the_loose_shaft(tmp_path):
+    # shaft_bearings' shaft (d 12) is 1 mm clear of the housing and the cap: beyond ISO 273
+    # medium (13.5) plus the deviations, within coarse (14.5).
+    pairs = {}
+    for series in ("medium", "coarse"):
+        out = tmp_path / f"{series}.json"
+        assert main(["relations", str(examples.path("shaft_bearings")), "-o", str(out),
+                     "--clearance-series", series]) == 0
+        pairs[series] = {tuple(sorted(r.parts)) for r in read_relations(out) if r.type.value == "concentric"}
+    assert pairs["coarse"] - pairs["medium"] == {("cap", "shaft"), ("housing", "shaft")}

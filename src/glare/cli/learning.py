@@ -153,12 +153,14 @@ def _add_evaluate(sub) -> None:
             "--corpus, also extract relations of the split's assemblies and report relation accuracy per type."
         ),
     )
-    p.add_argument("--data", type=Path, required=True, help="dataset folder from `glare dataset`")
+    p.add_argument("--data", type=Path, default=None,
+                   help="dataset folder from `glare dataset` (point metrics; with --corpus, its split's assemblies)")
     p.add_argument("--model", type=Path, default=None, help="checkpoint (default: the shipped model)")
     p.add_argument("--split", default="test", choices=("train", "val", "test"))
     p.add_argument("--last", action="store_true", help="use the last epoch's weights, not the best validation epoch's")
     p.add_argument("--corpus", type=Path, default=None,
-                   help="corpus folder the dataset came from: adds relation accuracy on its split assemblies")
+                   help="corpus folder: relation accuracy on the --data split's assemblies, or on all of them "
+                        "without --data")
     p.add_argument("--max-distance", type=float, default=1.0, help="origin threshold for relation accuracy (units)")
     p.add_argument("--max-angle", type=float, default=5.0, help="direction threshold for relation accuracy (degrees)")
     p.add_argument("--device", default="cpu")
@@ -167,25 +169,33 @@ def _add_evaluate(sub) -> None:
 
 
 def _cmd_evaluate(args) -> int:
-    from ..learning.data import CLASSES, PairDataset
+    from ..errors import InputError
+    from ..learning.data import CLASSES, PairDataset, corpus_folders
     from ..learning.predict import DEFAULT_MODEL, evaluate_relations
     from ..learning.train import RelationSegmenter
 
+    if args.data is None and args.corpus is None:
+        raise InputError("give --data DIR (point metrics) and/or --corpus DIR (relation accuracy)")
     path = args.model or DEFAULT_MODEL
     seg = RelationSegmenter.load(path, device=args.device, best=not args.last)
-    data = PairDataset(args.data, args.split)
     started = time.perf_counter()
-    metrics = seg.evaluate(data)
-    table = Table(title=f"{path} on {args.data} ({args.split}, {len(data)} samples)")
-    for col in ("subset", "avg class acc", "overall acc", "mIoU", *(f"IoU {c}" for c in CLASSES)):
-        table.add_column(col, justify="right")
-    for name, m in metrics.items():
-        table.add_row(name, *(f"{100 * x:.1f}" for x in (m["mean_class_acc"], m["overall_acc"], m["miou"], *m["iou"])))
-    console.print(table)
-    out = {"model": str(path), "data": str(args.data), "split": args.split, "points": metrics,
-           "seconds": time.perf_counter() - started}
+    out = {"model": str(path), "data": str(args.data), "split": args.split}
+    names = None
+    if args.data is not None:
+        data = PairDataset(args.data, args.split)
+        names = data.assemblies
+        metrics = seg.evaluate(data)
+        table = Table(title=f"{path} on {args.data} ({args.split}, {len(data)} samples)")
+        for col in ("subset", "avg class acc", "overall acc", "mIoU", *(f"IoU {c}" for c in CLASSES)):
+            table.add_column(col, justify="right")
+        for name, m in metrics.items():
+            table.add_row(name, *(f"{100 * x:.1f}" for x in (m["mean_class_acc"], m["overall_acc"], m["miou"], *m["iou"])))
+        console.print(table)
+        out["points"] = metrics
     if args.corpus is not None:
-        rel = evaluate_relations(seg, args.corpus, data.assemblies, max_distance=args.max_distance,
+        if names is None:
+            names = [f.name for f in corpus_folders(args.corpus)]
+        rel = evaluate_relations(seg, args.corpus, names, max_distance=args.max_distance,
                                  max_angle_deg=args.max_angle)
         table = Table(title=f"relation accuracy on {len(rel['assemblies'])} {args.split} assemblies")
         for col in ("type", "true", "predicted", "matched", "accuracy (recall)", "precision"):
@@ -195,6 +205,7 @@ def _cmd_evaluate(args) -> int:
                           f"{100 * r['recall']:.1f}", f"{100 * r['precision']:.1f}")
         console.print(table)
         out["relations"] = rel
+    out["seconds"] = time.perf_counter() - started
     if args.json:
         args.json.write_text(json.dumps(out, indent=1, default=str) + "\n", encoding="utf-8")
     return 0

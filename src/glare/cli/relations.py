@@ -29,6 +29,9 @@ def _add_relations(sub) -> None:
                    help="relations file to write (default relations.json)")
     p.add_argument("--tolerance", default="m", choices=["f", "m", "c", "v"],
                    help="ISO 2768-1 tolerance class: f fine, m medium (default), c coarse, v very coarse")
+    p.add_argument("--clearance-series", default="medium", choices=["fine", "medium", "coarse"],
+                   help="loosest ISO 273 clearance-hole series that still counts as a concentric fit "
+                        "(default medium: M12 in 13.5)")
     p.add_argument("--threaded", nargs="+", default=[], metavar="NAME",
                    help="parts that carry a thread; their gripping concentric pairs become screwed")
     p.add_argument("--no-detect-threads", action="store_true",
@@ -54,12 +57,15 @@ def _table(model) -> Table:
 def _cmd_relations(args) -> int:
     from ..io import load_assembly, write_relations
     from ..relations import extract_relations
+    from dataclasses import replace
+
     from ..tolerances import TOLERANCES
 
+    tolerances = replace(TOLERANCES.with_class(args.tolerance), clearance_series=args.clearance_series)
     with console.status(f"loading {args.path}"):
         assembly = load_assembly(args.path)
     with console.status(f"finding relations among {len(assembly)} parts"):
-        model = extract_relations(assembly, tolerances=TOLERANCES.with_class(args.tolerance),
+        model = extract_relations(assembly, tolerances=tolerances,
                                   threaded=args.threaded, detect_threads=not args.no_detect_threads)
     console.print(_table(model))
     counts = model.counts()

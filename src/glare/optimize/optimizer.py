@@ -35,9 +35,9 @@ log = logging.getLogger(__name__)
 
 METHODS = ("auto", "exact", "heuristic", "nn")
 
-# Up to this many feasible subsets the DP goes first (it then stores at most this times
-# n values and takes well under a second for 20 steps); above, the integer program.
-_DP_SUBSETS = 1 << 16
+# The DP goes first when it would store at most this many values (about 150 ns each, so
+# well under a second); above, the integer program.
+_DP_FIRST_STATES = 3 << 20
 # DP values (8 bytes each) the DP may store: beyond, `auto` keeps the heuristic order;
 # an explicit `exact` may use twice as many (all 2^20 subsets of 20 unordered steps fit
 # in the smaller budget, 168 MB).
@@ -123,13 +123,13 @@ def _prove(instance: Instance, known: list[int], *, explicit: bool) -> tuple[str
     its subsets are few, else the integer program, else the DP when it fits the budget.
     """
     states = _EXACT_STATES if explicit else _AUTO_STATES
-    subsets = count_feasible_subsets(instance.before, states // instance.n)
-    if subsets <= _DP_SUBSETS:
+    if count_feasible_subsets(instance.before, _DP_FIRST_STATES // instance.n) * instance.n <= _DP_FIRST_STATES:
         return "dp", solve_exact(instance, known, max_states=states).order
     order = solve_ilp(instance, known, time_limit_s=_EXACT_ILP_S if explicit else _AUTO_ILP_S)
     if order is not None:
         return "ilp", order
-    if subsets * instance.n > states:
+    # counting costs about as much as the DP's bookkeeping, so only now count them all
+    if count_feasible_subsets(instance.before, states // instance.n) * instance.n > states:
         return None
     result = solve_exact(instance, known, max_states=states)
     return None if result is None else ("dp", result.order)

@@ -13,8 +13,10 @@ Two sources, in this order:
 
 The `after` records are used only if the plan's own order satisfies them. A plan whose
 order breaks one of its own `after` records is inconsistent, and then the conservative
-level rule (2) applies, with a logged warning. A plan with no `after` and no levels keeps
-its order.
+level rule (2) applies, with a logged warning. Under rule 2 a plan whose steps all share
+one level and subgraph may be reordered freely: the level says each part was removable
+from the full assembly. (A plan file without levels reads as all level 0, so it gets the
+same freedom; give such files levels or `after` records.)
 """
 
 from __future__ import annotations

@@ -18,7 +18,8 @@ steps jump over thin bars):
 * Pairs that already interpenetrate at the start (screws modelled at nominal diameter in
   smaller holes, press fits) are judged by new penetration only. The smaller part of the
   pair gets a pair-specific inset: the least depth (bisection with coal) that separates the
-  two at rest, plus 10 %. A screw then leaves its hole along the axis, but moved sideways it
+  two at rest, plus 10 % (when no inset of it alone does, both are inset by half). A screw
+  then leaves its hole along the axis, but moved sideways it
   still meets the hole wall. Pairs that overlap deeper than a fifth of the smaller part's
   thinnest extent are a modelling error (two parts in one place), not a fit: they are not
   judged against each other (``CollisionWorld.deep`` lists them).
@@ -136,7 +137,7 @@ def inset_vertices(mesh: trimesh.Trimesh, distance: float) -> np.ndarray:
     length = np.linalg.norm(delta, axis=1)
     cap = 4.0 * abs(distance)
     delta *= np.minimum(1.0, cap / np.maximum(length, 1e-300))[:, None]
-    return np.asarray(mesh.vertices) + delta
+    return np.asarray(mesh.vertices).view(np.ndarray) + delta
 
 
 def _bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
@@ -197,8 +198,9 @@ class CollisionWorld:
                 shrunk, np.asarray(mesh.face_normals), np.asarray(mesh.face_adjacency),
                 np.asarray(mesh.face_adjacency_edges), unique[counts == 1],
             )
-        #: interfering pair -> (smaller part, its pair-specific inset vertices, their BVH)
-        self.allowance: dict[frozenset, tuple[str, np.ndarray, coal.BVHModelOBBRSS]] = {}
+        #: interfering pair -> {part: (its pair-specific inset vertices, their BVH)} for the
+        #: part(s) shrunk for that pair
+        self.allowance: dict[frozenset, dict[str, tuple[np.ndarray, coal.BVHModelOBBRSS]]] = {}
         self._swept_cache: dict[tuple, coal.BVHModelOBBRSS | None] = {}
         self.interfering = self._find_interfering()
 
@@ -224,19 +226,29 @@ class CollisionWorld:
             pair = frozenset((a.name, b.name))
             pairs.add(pair)
             small, big = sorted((a, b), key=lambda body: (float(np.prod(body.hi - body.lo)), body.name))
-            depth = self._separating_inset(small, big)
-            if depth is not None:
-                vertices = inset_vertices(small.mesh, self.shrink + depth)
-                self.allowance[pair] = (small.name, vertices, _bvh(vertices, small.mesh.faces))
+            # First the smaller part alone (a screw in its hole), else both by half (a part
+            # sunk into a thin-walled one, whose walls an inset of the small one cannot clear).
+            for shrunk, share in (((small,), 1.0), ((small, big), 0.5)):
+                depth = self._separating_inset(shrunk, share, small, big)
+                if depth is not None:
+                    entry = {}
+                    for body in shrunk:
+                        vertices = inset_vertices(body.mesh, self.shrink + share * depth)
+                        entry[body.name] = (vertices, _bvh(vertices, body.mesh.faces))
+                    self.allowance[pair] = entry
+                    break
         return frozenset(pairs)
 
-    def _separating_inset(self, small: _Body, big: _Body) -> float | None:
-        """Least extra inset of `small` (units) that clears it from `big`; None above the cap."""
+    def _separating_inset(self, shrunk, share: float, small: _Body, big: _Body) -> float | None:
+        """Least extra inset (units; each of `shrunk` moves ``share`` of it) that clears the
+        pair at rest; None above the cap."""
         identity = coal.Transform3s()
 
         def clear(depth: float) -> bool:
-            model = _bvh(inset_vertices(small.mesh, self.shrink + depth), small.mesh.faces)
-            return not coal.collide(model, identity, big.bvh, identity, coal.CollisionRequest(), coal.CollisionResult())
+            models = [_bvh(inset_vertices(b.mesh, self.shrink + share * depth), b.mesh.faces) if b in shrunk else b.bvh
+                      for b in (small, big)]
+            return not coal.collide(models[0], identity, models[1], identity, coal.CollisionRequest(),
+                                    coal.CollisionResult())
 
         # Deeper than a fifth of the part's thinnest extent is not a modelled thread or a press fit.
         cap = 0.2 * float(np.min(small.hi - small.lo))
@@ -319,7 +331,8 @@ class CollisionWorld:
 
     def _swept(self, part: str, d: np.ndarray, vertices=None, tag: str = "") -> coal.BVHModelOBBRSS | None:
         """BVH of the silhouette of `part` (shrunk) swept along `d` across the whole assembly:
-        one parallelogram per edge whose two faces do not both face the same way along d.
+        one parallelogram per edge whose two faces do not both face the same way along d and
+        are not coplanar.
 
         Sweeping further than needed is harmless (beyond an obstacle there is nothing of it to
         meet), so one BVH per part and direction serves every state; they are cached.
@@ -334,6 +347,9 @@ class CollisionWorld:
         s = body.face_normals @ d
         pairs = body.adjacency
         keep = s[pairs[:, 0]] * s[pairs[:, 1]] <= 1e-12
+        # Edges inside a flat face (coplanar neighbours) are not silhouette: a point the face
+        # sweeps over without crossing its outline's sweep lies on the face at rest.
+        keep &= np.einsum("ij,ij->i", body.face_normals[pairs[:, 0]], body.face_normals[pairs[:, 1]]) < 1.0 - 1e-9
         edges = np.vstack([body.adjacency_edges[keep], body.boundary_edges])
         if len(edges) == 0:
             self._swept_cache[key] = None
@@ -361,11 +377,10 @@ class CollisionWorld:
                 # Deeper than any thread or press fit: a modelling error (two parts in one
                 # place), not a constraint. Such pairs are not judged against each other.
                 return False
-            small, vertices, model = self.allowance[pair]
-            if small == part:
-                moving = self._swept(part, d, vertices, tag=other)
-            else:
-                moving, fixed = self._swept(part, d), model
+            entry = self.allowance[pair]
+            moving = self._swept(part, d, entry[part][0], tag=other) if part in entry else self._swept(part, d)
+            if other in entry:
+                fixed = entry[other][1]
         else:
             # A sample of either part that enters the other is a witness: blocked, no BVH needed.
             # Only a sweep no sample finds blocked goes to coal, which decides exactly.

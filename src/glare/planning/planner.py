@@ -16,8 +16,9 @@ round starts on the new subgraphs.
 
 Relations are hints, geometry is the judge. Within a round the planner first tries the
 directions the relations allow, and a part that others rest on (a contact normal within 45°
-of ``up``) or the biggest part of a subgraph (its base, by bounding box) waits while anything
-else can leave, so a stack comes apart from the top and a slider leaves its block. Only
+of ``up``) or the biggest part of a group of touching parts (its base, by bounding box) waits
+while anything else can leave, so a stack comes apart from the top and a slider leaves its
+block, with or without relations. Only
 when a round removes nothing that way does it try every part along the whole sphere of
 directions, so missing or wrong relations cost time, never a collision. When that also
 removes nothing the plan ends with ``success=False``, and every part left lists its sdof, the
@@ -294,7 +295,7 @@ class _Planner:
             # Parts others rest on, and the biggest part of each subgraph (its base), wait while
             # anything else can leave.
             supports = _supports(rels, self.up)
-            bases = {max(comp, key=lambda p: (self.volume[p], p)) for comp in queue if len(comp) > 1}
+            bases = {max(comp, key=lambda p: (self.volume[p], p)) for comp in self._touching(state) if len(comp) > 1}
             order = []
             for comp in queue:
                 costs = {p: relative_space(p, [r for r in rels if p in r.parts], n_directions=6,
@@ -306,6 +307,8 @@ class _Planner:
                      ("relations", [x for x in order if x[1] in bases]),
                      ("sphere", order)]
             for mode, tier in tiers:
+                if mode == "sphere":
+                    log.debug("level %d: the relations let no part out; trying every direction", level)
                 for sg, part in tier:
                     outcome = self.attempt(part, mode, state, rels, scene)
                     before = list(self.cache[(part, "relations")].tried) if mode == "sphere" else []
@@ -330,6 +333,18 @@ class _Planner:
             success=not state, steps=tuple(steps), unremoved=tuple(unremoved), units=self.assembly.units,
             interfering=tuple(sorted(tuple(sorted(p)) for p in self.world.interfering)),
         )
+
+    def _touching(self, state: set[str]) -> list[list[str]]:
+        """Groups of parts in place whose bounding boxes touch (within the contact tolerance):
+        the base of each group is found from geometry, so it also waits without relations."""
+        names = sorted(state)
+        box = np.array([self.assembly.part(n).bounds for n in names])
+        gap = self.world.contact
+        touch = (np.all(box[:, None, 0] <= box[None, :, 1] + gap, axis=2)
+                 & np.all(box[None, :, 0] <= box[:, None, 1] + gap, axis=2))
+        pseudo = [Relation(RelationType.CONGRUENT, (names[i], names[j]), np.zeros(3), (0.0, 0.0, 1.0))
+                  for i, j in zip(*np.nonzero(np.triu(touch, 1)))]
+        return _components(names, pseudo)
 
     def _unremoved(self, part: str, state: set[str]) -> Unremoved:
         tries = [self.cache[k] for k in ((part, "relations"), (part, "sphere")) if k in self.cache]

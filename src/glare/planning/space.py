@@ -52,7 +52,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 from ..model.plan import SDof
-from ..model.relation import Relation, RelationType
+from ..model.relation import RelationType
 from ..tolerances import TOLERANCES, Tolerances
 
 __all__ = ["Constraints", "RelativeSpace", "constraints_for", "relative_space", "fibonacci_sphere", "WORLD_AXES"]

@@ -92,6 +92,19 @@ class ValidationReport:
         return self.valid
 
 
+class _Mesh:
+    """Plain arrays of a triangle mesh (trimesh's tracked arrays are slow to rebuild per shrink)."""
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray) -> None:
+        self.vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+        self.faces = np.ascontiguousarray(faces, dtype=np.int64)
+        tri = self.vertices[self.faces]
+        normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        self.face_normals = normals / np.maximum(np.linalg.norm(normals, axis=1), 1e-300)[:, None]
+        self.hi = self.vertices.max(axis=0)
+        self.extents = self.hi - self.vertices.min(axis=0)
+
+
 class _Samples:
     """Dense inside-offset surface samples and an embree scene of one part."""
 
@@ -130,10 +143,11 @@ class _Samples:
         scale = 1.0 / np.maximum(1.0 + dots, 0.25)
         offsets = np.vstack([edge_normal[ei] * scale[ei, None], fn, fn[tri]])
         self.offsets, self.inset = offsets, inset
-        self._set(mesh)
+        self._trimesh = mesh
+        self._set(_Mesh(mesh.vertices, mesh.faces))
 
-    def _set(self, mesh: trimesh.Trimesh) -> None:
-        on_surface = np.einsum("nk,nkj->nj", self.weight, np.asarray(mesh.vertices)[self.index])
+    def _set(self, mesh: _Mesh) -> None:
+        on_surface = np.einsum("nk,nkj->nj", self.weight, mesh.vertices[self.index])
         self.points = on_surface - self.offsets * self.inset
         self.mesh = mesh
         self.lo = mesh.vertices.min(axis=0)
@@ -145,8 +159,8 @@ class _Samples:
         """The same part with every face moved `shrink` inward (samples and mesh)."""
         out = object.__new__(_Samples)
         out.name, out.index, out.weight = self.name, self.index, self.weight
-        out.offsets, out.inset = self.offsets, self.inset
-        out._set(trimesh.Trimesh(inset_vertices(self.mesh, shrink), self.mesh.faces, process=False, validate=False))
+        out.offsets, out.inset, out._trimesh = self.offsets, self.inset, self._trimesh
+        out._set(_Mesh(inset_vertices(self._trimesh, shrink), self.mesh.faces))
         return out
 
     def box_in(self, axes: np.ndarray) -> np.ndarray:
@@ -164,7 +178,7 @@ _DIAGONAL = np.array([0.5773502691896258, 0.5773502691896258, 0.5773502691896258
 
 def _inside(b: _Samples, points: np.ndarray, direction: np.ndarray = _DIAGONAL) -> np.ndarray:
     """Points whose first hit of `b` (at rest) along `direction` is a back face: inside `b`."""
-    near = np.all((points >= b.lo) & (points <= b.mesh.vertices.max(axis=0)), axis=1)
+    near = np.all((points >= b.lo) & (points <= b.mesh.hi), axis=1)
     out = np.zeros(len(points), dtype=bool)
     if near.any():
         ok, prim, _ = _first_hits(b.scene, b.lo, points[near], np.broadcast_to(direction, (int(near.sum()), 3)))

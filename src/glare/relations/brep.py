@@ -11,7 +11,10 @@ normals, coincident planes, overlapping boxes) are intersected as polygons (shap
 Face matches of one pair that describe the same contact are merged into one relation:
 a plane split into several faces, or one face pair touching in several strips; a
 cylinder split into two half-cylinders. Separate contacts stay apart, as in the examples'
-truth: the two ledges of a T-slot, the two steps of a stepped shaft.
+truth: the two ledges of a T-slot, the two steps of a stepped shaft. A plane pair within
+tolerance whose gap a third part fills (a washer under a screw head) is no contact
+(:func:`_separated`); a hole may leave up to the ISO 273 clearance round its shaft
+(:meth:`~glare.tolerances.Tolerances.radial_clearance`).
 """
 
 from __future__ import annotations
@@ -38,6 +41,12 @@ THREAD_INTERFERENCE_RATIO = 0.2
 #: beyond the ISO deviation plus 2 % counts as a modelled thread (press fits interfere
 #: by well under 1 %).
 THREAD_GAP_RATIO = 0.02
+#: Two faces whose planes lie within tolerance are still no contact when a third part
+#: fills the gap between them (a 0.5 mm washer under a screw head, within the pair's ISO
+#: 2768 deviation): a third part's face in the slab, its material inside it, covering more
+#: than this fraction of the overlap, separates them. Contacts never share area with a
+#: third part, so any clear coverage is decisive; 1 % ignores slivers along the edges.
+SEPARATED_FRACTION = 0.01
 
 
 @dataclass
@@ -208,6 +217,22 @@ def _outline(tris: np.ndarray, frame: np.ndarray):
     return shapely.union_all(shapely.polygons(flat))
 
 
+def _cached_outline(table: FaceTable, k: int, frame: np.ndarray | None = None):
+    """(frame, outline) of plane `k` of `table`, in its canonical frame or in `frame`.
+
+    Near a tie in the canonical sign or frame choice two opposite faces get different
+    frames: then the triangles are projected into the given `frame` instead of using the
+    cached outline.
+    """
+    if k not in table.polygons:
+        frame_k = plane_frame(_canonical(table.normals[k]))
+        table.polygons[k] = (frame_k, _outline(table.plane_tris[k], frame_k))
+    cached = table.polygons[k]
+    if frame is None or np.allclose(frame, cached[0], atol=0.05):
+        return cached
+    return frame, _outline(table.plane_tris[k], frame)
+
+
 @dataclass
 class _Match:
     """One face-pair contact before merging (private working record)."""
@@ -238,15 +263,8 @@ def _plane_matches(ta: FaceTable, tb: FaceTable, tol: float, tolerances: Toleran
     out = []
     for i, j in zip(*np.nonzero(ok)):
         normal_a = ta.normals[i]
-        for table, k in ((ta, i), (tb, j)):
-            if k not in table.polygons:
-                frame_k = plane_frame(_canonical(table.normals[k]))
-                table.polygons[k] = (frame_k, _outline(table.plane_tris[k], frame_k))
-        (frame, outline_a), (frame_b, outline_b) = ta.polygons[i], tb.polygons[j]
-        if not np.allclose(frame, frame_b, atol=0.05):
-            # Near a tie in the canonical sign or frame choice the two frames differ:
-            # project b's triangles into a's frame instead of using its cached outline.
-            outline_b = _outline(tb.plane_tris[j], frame)
+        frame, outline_a = _cached_outline(ta, i)
+        outline_b = _cached_outline(tb, j, frame)[1]
         axis = np.cross(frame[0], frame[1])
         overlap = outline_a.intersection(outline_b)
         area = float(overlap.area)
@@ -275,6 +293,9 @@ def _axial_matches(ta: FaceTable, tb: FaceTable, tol: float, tolerances: Toleran
         return []
     parallel = np.abs(ta.axes @ tb.axes.T) >= np.cos(np.radians(tolerances.angle_deg))
     opposite = ta.holes[:, None] != tb.holes[None]
+    # The face boxes must come within this. Not the ISO 273 clearance: a hole's box holds
+    # its coaxial shaft's wherever both wrap half round, and a reach of millimetres
+    # would pair the interleaved tooth tips of splines (measured on the clutch).
     reach = tol + tolerances.fit_clearance
     boxes = np.all(ta.cyl_lo[:, None] <= tb.cyl_hi[None] + reach, axis=2) & np.all(
         tb.cyl_lo[None] <= ta.cyl_hi[:, None] + reach, axis=2)
@@ -285,9 +306,11 @@ def _axial_matches(ta: FaceTable, tb: FaceTable, tol: float, tolerances: Toleran
         r_shaft, r_hole = (ta.radii[i], tb.radii[j]) if shaft_first else (tb.radii[j], ta.radii[i])
         gap = float(r_hole - r_shaft)
         # ISO 2768 bounds each diameter by the deviation of its own nominal size; a
-        # radius is off by half that. A modelled thread may interfere by its depth.
+        # radius is off by half that. A fit leaves up to the ISO 273 clearance of the
+        # shaft's diameter (Tolerances.radial_clearance); a modelled thread may
+        # interfere by its depth.
         radial = (tolerances.linear(2.0 * r_shaft) + tolerances.linear(2.0 * r_hole)) / 2.0
-        if gap > radial + tolerances.fit_clearance or \
+        if gap > radial + tolerances.radial_clearance(2.0 * r_shaft) or \
                 -gap > radial + max(tolerances.fit_clearance, THREAD_INTERFERENCE_RATIO * r_shaft):
             continue
         axis = ta.axes[i] if shaft_first else tb.axes[j]
@@ -383,17 +406,71 @@ def _contacts(group: list[_Match]) -> list[list[_Match]]:
     return list(out.values())
 
 
+def _union(group: list[_Match]):
+    """The overlaps of one contact united in the frame of the largest.
+
+    They lie in one plane up to the angle tolerance; exact CAD gives them all one frame.
+    """
+    polys = [m.geometry[0] for m in group]
+    return shapely.union_all(polys) if len(polys) > 1 else polys[0]
+
+
+def _separated(group: list[_Match], neighbours, cos_limit: float, contact: float) -> bool:
+    """True when a third part lies between the two faces of a contact over its overlap.
+
+    The contact's planes lie ``gap`` apart round its mid-plane (signed distance ``m``
+    along the frame's normal). A third part's plane face at ``s`` with outward normal
+    sign ``σ`` has material just behind it; a face counts when the middle of its first
+    quarter-gap of material, ``s − σ·gap/4``, lies strictly inside the slab and its outline
+    covers more than :data:`SEPARATED_FRACTION` of the overlap. So a washer's two faces,
+    lying on the two planes with their material between them, separate a screw head from
+    the plate, while a neighbour whose material lies outside the slab does not.
+
+    Parameters
+    ----------
+    group : list of _Match
+        The matches of one contact (see :func:`_contacts`).
+    neighbours : callable or None
+        ``neighbours(lo, hi)`` -> FaceTables of the parts other than the pair whose
+        boxes meet the box ``[lo, hi]`` (each (3,), model units). None skips the test.
+    cos_limit : float
+        Cosine of the angle tolerance.
+    contact : float
+        Gaps up to this are touching: nothing fits between.
+    """
+    gap = float(np.mean([m.clearance for m in group]))
+    if neighbours is None or gap <= contact:
+        return False
+    _, frame, lift = group[0].geometry
+    union = _union(group)
+    axis = np.cross(frame[0], frame[1])
+    mid = float(lift @ axis)
+    x0, y0, x1, y1 = union.bounds
+    corners = lift + np.array([[x0, y0], [x0, y1], [x1, y0], [x1, y1]]) @ frame  # (4, 3)
+    slab = np.concatenate([corners + axis * (gap / 2.0), corners - axis * (gap / 2.0)])
+    lo, hi = slab.min(axis=0), slab.max(axis=0)
+    for table in neighbours(lo, hi):
+        if len(table.plane_ids) == 0:
+            continue
+        cos = table.normals @ axis
+        behind = table.plane_points @ axis - np.sign(cos) * (gap / 4.0)
+        near = (np.abs(cos) >= cos_limit) & (np.abs(behind - mid) < gap / 2.0) & np.all(
+            table.plane_lo <= hi, axis=1) & np.all(table.plane_hi >= lo, axis=1)
+        for k in np.nonzero(near)[0]:
+            outline = _cached_outline(table, int(k), frame)[1]
+            if outline.intersection(union).area > SEPARATED_FRACTION * union.area:
+                return True
+    return False
+
+
 def _congruent(group: list[_Match], names: tuple[str, str]) -> Relation:
     """One relation from the matches of one contact.
 
-    Its overlaps lie in one plane up to the angle tolerance, so they are united in the
-    frame of the largest; exact CAD gives them all the same frame. The region polygon is
-    the outline of the largest connected piece; the area and the origin (centroid) are
-    those of the whole union.
+    The region polygon is the outline of the largest connected piece of the matches'
+    union (:func:`_union`); the area and the origin (centroid) are those of the whole union.
     """
-    polys = [m.geometry[0] for m in group]
     _, frame, lift = group[0].geometry
-    union = shapely.union_all(polys) if len(polys) > 1 else polys[0]
+    union = _union(group)
     pieces = [union] if union.geom_type == "Polygon" else [g for g in union.geoms if g.geom_type == "Polygon"]
     ring = np.asarray(max(pieces, key=lambda g: g.area).exterior.coords)[:-1]
     return Relation(
@@ -461,7 +538,8 @@ def _out_sign(shaft: Part, hole: Part, match: _Match, r_hole: float) -> float:
 
 
 def match_pair(part_a: Part, part_b: Part, table_a: FaceTable, table_b: FaceTable, tol: float,
-               tolerances: Tolerances, threads: tuple[float, float] = (0.0, 0.0)) -> list[Relation]:
+               tolerances: Tolerances, threads: tuple[float, float] = (0.0, 0.0),
+               neighbours=None) -> list[Relation]:
     """All relations between two parts, from their faces.
 
     Parameters
@@ -472,12 +550,17 @@ def match_pair(part_a: Part, part_b: Part, table_a: FaceTable, table_b: FaceTabl
     tol : float
         Distance tolerance of the pair (model units): the sum of both parts' ISO 2768
         deviations, so that each part may be off by its own deviation. Radii are
-        compared within the ISO deviation of their own diameters plus the fit clearance.
+        compared within the ISO deviation of their own diameters plus the fit clearance
+        (:meth:`Tolerances.radial_clearance`: ISO 273 for bolt-sized shafts).
     tolerances : Tolerances
         Angle tolerance, fit clearance, contact epsilon.
     threads : (float, float)
         Thread confidence of a and of b: 1 for a user-declared threaded part, less for a
         detected one, 0 for none.
+    neighbours : callable, optional
+        ``neighbours(lo, hi)`` -> FaceTables of the other parts whose boxes meet the box
+        ``[lo, hi]``. Given, a plane pair with a third part between its faces is no
+        contact (:func:`_separated`); None trusts the pair's tolerance alone.
 
     Returns
     -------
@@ -491,6 +574,7 @@ def match_pair(part_a: Part, part_b: Part, table_a: FaceTable, table_b: FaceTabl
         _congruent(contact, names)
         for g in _group(_plane_matches(table_a, table_b, tol, tolerances), _same_plane, tol, cos_limit)
         for contact in _contacts(g)
+        if not _separated(contact, neighbours, cos_limit, tolerances.contact)
     ]
     for g in _group(_axial_matches(table_a, table_b, tol, tolerances, threads), _same_axis, tol, cos_limit):
         shaft_first = sum(m.area if m.shaft_first else -m.area for m in g) >= 0

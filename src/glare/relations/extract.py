@@ -4,7 +4,8 @@ Pipeline per assembly: parts without faces get mesh patches
 (:func:`~glare.relations.mesh_patches.segment_patches`); threaded parts are the user's
 plus the detected ones (:mod:`~glare.relations.threads`); candidate pairs come from an
 R-tree and a BVH distance query (:mod:`~glare.relations.candidates`); each candidate
-pair's faces are matched (:mod:`~glare.relations.brep`).
+pair's faces are matched (:mod:`~glare.relations.brep`); a plane pair with a third
+part between its faces (a washer under a screw head) is no contact.
 
 Tolerances: each part's deviation is ISO 2768 of its bounding-box diagonal in the
 chosen class; a pair accepts the sum of its two parts' deviations in plane distance and
@@ -14,6 +15,8 @@ axis offset, so every relation survives each part being displaced by its own cla
 from __future__ import annotations
 
 import logging
+
+import numpy as np
 
 from ..model.assembly import Assembly
 from ..model.relation import RelationalModel, RelationType
@@ -46,7 +49,8 @@ def extract_relations(assembly: Assembly, *, tolerances: Tolerances = TOLERANCES
         Parts with B-rep faces, or bare meshes (segmented into patches here).
     tolerances : Tolerances
         ``iso_class`` sets the ISO 2768 class (f, m, c, v); ``angle_deg`` the parallelism
-        tolerance; ``fit_clearance`` the radial gap a hole may leave round its shaft.
+        tolerance; ``fit_clearance`` and ``clearance_series`` the radial gap a hole may
+        leave round its shaft (:meth:`Tolerances.radial_clearance`).
     threaded : str or iterable of str
         Parts the user declares threaded: their concentric pairs that grip are screwed,
         with confidence 1.
@@ -93,15 +97,28 @@ def extract_relations(assembly: Assembly, *, tolerances: Tolerances = TOLERANCES
     pairs = candidate_pairs(parts, margins, extra=tolerances.fit_clearance)
     log.debug("%s: %d candidate pairs of %d parts", assembly.name, len(pairs), len(parts))
     tables: dict[int, object] = {}
+
+    def table(k: int):
+        if k not in tables:
+            tables[k] = face_table(parts[k])
+        return tables[k]
+
+    bounds = np.array([p.bounds for p in parts]).reshape(-1, 2, 3)  # (n, 2, 3) lo, hi per part
+
+    def neighbours(i: int, j: int):
+        # The parts, other than the pair, whose boxes meet a box: those that could lie
+        # between two of the pair's faces.
+        def find(lo, hi):
+            hit = np.nonzero(np.all(bounds[:, 0] <= hi, axis=1) & np.all(bounds[:, 1] >= lo, axis=1))[0]
+            return [table(int(k)) for k in hit if k != i and k != j]
+        return find
+
     relations = []
     for i, j in pairs:
-        for k in (i, j):
-            if k not in tables:
-                tables[k] = face_table(parts[k])
         a, b = parts[i], parts[j]
         relations.extend(match_pair(
-            a, b, tables[i], tables[j], float(margins[i] + margins[j]), tolerances,
-            (threads.get(a.name, 0.0), threads.get(b.name, 0.0)),
+            a, b, table(i), table(j), float(margins[i] + margins[j]), tolerances,
+            (threads.get(a.name, 0.0), threads.get(b.name, 0.0)), neighbours=neighbours(i, j),
         ))
     # A screwed relation found from thread-like interference alone makes its shaft's part threaded.
     interfering = {r.parts[0] for r in relations if r.type is RelationType.SCREWED}
