@@ -115,9 +115,11 @@ def tilted_case():
     """The assembly turned off every axis, where the bore's axis is the peg's only way out.
 
     Returns the assembly, its true relations, and a broken copy whose concentric relation has
-    a wrong axis. The peg fits its bore within 0.05 mm over 10 mm, an escape cone of 0.6°
-    that a sphere of sampled directions misses, so with the broken file planning fails, and
-    fixing the relation (which gives the exact axis) makes it succeed.
+    a wrong axis. The peg fits its bore within 0.05 mm over 10 mm, an escape cone of 0.6°.
+    Planned strictly by the relations (``fallback=False``, the paper's mode), the broken file
+    makes planning fail, and fixing the relation (which gives the exact axis) makes it succeed.
+    The default planner also retries the whole sphere and finds the axis from the peg's own
+    faces, relations or not.
     """
     from dataclasses import replace
 

@@ -137,9 +137,9 @@ def test_fix_a_relation_and_replan_in_chromium(tmp_path):
 
     assembly, _, broken = tilted_case()
     relations_file = write_relations(broken, tmp_path / "tilted.relations.json")
-    session = AnnotationSession.open(assembly, relations_file, plan=plan(assembly, broken))
+    session = AnnotationSession.open(assembly, relations_file, plan=plan(assembly, broken, fallback=False))
     errors: list[str] = []
-    with serving(AnnotatorApp(session, tmp_path)) as url, sync_api.sync_playwright() as pw:
+    with serving(AnnotatorApp(session, tmp_path, {"fallback": False})) as url, sync_api.sync_playwright() as pw:
         browser, page = _open(pw, url, errors)
         try:
             assert page.inner_text("#failure-title") == "Planning failed here"

@@ -18,7 +18,7 @@ planning = pytest.importorskip("glare.planning", reason="re-planning needs the p
 
 def test_failure_report_lists_blockers_directions_and_relations():
     tilted, _, broken = tilted_case()
-    plan = planning.plan(tilted, broken)
+    plan = planning.plan(tilted, broken, fallback=False)
     assert not plan.success
     report = failure_report(plan, {"peg": ["r1"], "plate": ["r0", "r1"]})
     by_part = {u["part"]: u for u in report["unremoved"]}
@@ -31,10 +31,10 @@ def test_failure_report_lists_blockers_directions_and_relations():
 def test_replan_after_fixing_a_broken_relation_file_gives_a_valid_plan(tmp_path):
     tilted, good, broken = tilted_case()
     relations_file = write_relations(broken, tmp_path / "tilted.relations.json")
-    failed = planning.plan(tilted, broken)
+    failed = planning.plan(tilted, broken, fallback=False)
     assert not failed.success
     write_plan(failed, tmp_path / "failed.plan.json")
-    app = AnnotatorApp(AnnotationSession.open(tilted, relations_file), tmp_path)
+    app = AnnotatorApp(AnnotationSession.open(tilted, relations_file), tmp_path, {"fallback": False})
     with serving(app) as url:
         status, state, _ = call(url, "POST", "/api/load_plan", {"path": "failed.plan.json"})
         assert status == 200 and not state["failure"]["success"]

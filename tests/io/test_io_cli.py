@@ -43,8 +43,15 @@ def test_export_round_trips_names(tmp_path, capsys):
     assert len(list((tmp_path / "pen_parts").glob("*.obj"))) == 6
 
 
-def test_demo_writes_the_example(tmp_path, capsys):
-    assert main(["demo", "-o", str(tmp_path)]) == 0
-    assert "bolted_plate: 6 parts" in capsys.readouterr().out
-    assert len(load_assembly(tmp_path / "bolted_plate.glb")) == 6
-    assert len(load_assembly(tmp_path / "bolted_plate")) == 6
+def test_demo_runs_the_pipeline_on_the_example(tmp_path, capsys):
+    from glare.io import read_plan, read_relations
+
+    assert main(["demo", "stack", "-o", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "stack: 3 parts" in out and "valid" in out
+    assembly = load_assembly(tmp_path / "stack.glb")
+    assert len(assembly) == 3
+    plan = read_plan(tmp_path / "stack.plan.json", assembly)
+    assert plan.success and len(plan.steps) == 3
+    assert len(read_relations(tmp_path / "stack.relations.json", assembly)) > 0
+    assert (tmp_path / "report" / "index.html").stat().st_size > 1000

@@ -121,3 +121,24 @@ def test_bad_arguments_raise_input_errors():
         plan(assembly, RelationalModel(), n_directions=2)
     with pytest.raises(UnknownPartError, match="nope"):
         plan(assembly, RelationalModel((relation("congruent", "top", "nope", (0, 0, 0), Z),)))
+
+
+def test_strict_mode_trusts_the_relations_and_the_default_retries_the_sphere():
+    """A wrong concentric axis makes strict (paper) planning fail; the default still finds the way out."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from glare import examples
+    from glare.planning import plan, validate
+
+    assembly = examples.load("peg_in_hole")
+    truth = examples.truth("peg_in_hole")
+    axial = next(r for r in truth if r.is_axial)
+    wrong = replace(axial, direction=np.cross(axial.direction, [1.0, 0.0, 0.0]) + np.cross(axial.direction, [0.0, 1.0, 0.0]))
+    broken = truth.with_relations([wrong if r is axial else r for r in truth])
+    strict = plan(assembly, broken, fallback=False)
+    assert not strict.success
+    assert axial.parts[0] in {u.part for u in strict.unremoved}
+    default = plan(assembly, broken)
+    assert default.success and validate(assembly, default).valid

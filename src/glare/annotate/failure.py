@@ -73,8 +73,9 @@ def _jsonable(value):
     return str(value)
 
 
-def replan(assembly: Assembly, relations: RelationalModel) -> tuple[Plan, dict]:
-    """Plan `assembly` with `relations` and validate the result.
+def replan(assembly: Assembly, relations: RelationalModel, **planner_options) -> tuple[Plan, dict]:
+    """Plan `assembly` with `relations` (and `planner_options` for :func:`glare.planning.plan`)
+    and validate the result.
 
     Returns
     -------
@@ -93,6 +94,6 @@ def replan(assembly: Assembly, relations: RelationalModel) -> tuple[Plan, dict]:
     except (ImportError, AttributeError) as exc:
         raise MissingDependencyError(f"re-plan needs glare.planning (plan, validate), which is not available: {exc}") from exc
     start = time.perf_counter()
-    result = plan_fn(assembly, relations)
+    result = plan_fn(assembly, relations, **planner_options)
     report = validate_fn(assembly, result)
     return result, {"valid": bool(report.valid), "report": _jsonable(report), "seconds": time.perf_counter() - start}

@@ -63,9 +63,13 @@ class AnnotatorApp:
     session : AnnotationSession
     root : Path
         Paths named in requests must resolve inside this folder.
+    planner_options : dict or None
+        Keyword arguments for :func:`glare.planning.plan` on re-plan (``{"fallback": False}``
+        plans strictly by the relations, as the paper does).
     """
 
-    def __init__(self, session: AnnotationSession, root: Path) -> None:
+    def __init__(self, session: AnnotationSession, root: Path, planner_options: dict | None = None) -> None:
+        self.planner_options = dict(planner_options or {})
         self.session = session
         self.root = Path(root).resolve()
         self.scene_index, self.scene_blob = encode_scene(session.assembly)
@@ -115,7 +119,7 @@ class AnnotatorApp:
                 raise _HttpError(409, "a re-plan is already running; wait for its result")
             try:
                 version = self.session.version
-                new_plan, verdict = replan(self.session.assembly, self.session.model())
+                new_plan, verdict = replan(self.session.assembly, self.session.model(), **self.planner_options)
                 self.session.plan = new_plan
                 self.last_replan = {"version": version, "success": new_plan.success, **verdict}
             finally:

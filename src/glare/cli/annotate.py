@@ -30,14 +30,12 @@ def _add_annotate(sub) -> None:
                         "extracted from the geometry when it does not exist yet)")
     p.add_argument("--plan", type=Path, default=None, help="glare.plan/1 file whose failure report to show")
     p.add_argument("--port", type=int, default=8000, help="port on 127.0.0.1 (default 8000; 0 picks a free one)")
+    p.add_argument("--strict", action="store_true",
+                   help="re-plan strictly by the relations (the paper's mode: no whole-sphere fallback)")
     p.set_defaults(func=_cmd_annotate)
 
 
 def _load(path: str):
-    if path.startswith("example:"):
-        from .. import examples
-
-        return examples.load(path.split(":", 1)[1])
     from ..io import load_assembly
 
     return load_assembly(path)
@@ -71,7 +69,7 @@ def _cmd_annotate(args) -> int:
         session.messages.append(f"{len(initial)} relations extracted from the geometry; Save writes them to {relations_path.name}")
     for note in session.messages:
         console.print(f"[yellow]{note}[/]")
-    server = make_server(AnnotatorApp(session, Path.cwd()), args.port)
+    server = make_server(AnnotatorApp(session, Path.cwd(), {"fallback": False} if args.strict else None), args.port)
     host, port = server.server_address[:2]
     console.print(f"GLARE annotator for [bold]{assembly.name}[/] ({len(assembly)} parts, {len(session.model())} relations)")
     console.print(f"editing {session.path}")

@@ -148,19 +148,43 @@ def _cmd_export(args) -> int:
 
 @command
 def _add_demo(sub) -> None:
-    p = sub.add_parser("demo", help="run the pipeline on the built-in bolted_plate example",
-                       description="Load the bolted_plate example, print its parts and write it to OUT "
-                                   "(GLB, OBJ folder and true relations).")
+    p = sub.add_parser("demo", help="run the whole pipeline on a built-in example",
+                       description="Load a built-in example, extract its relations, plan and validate its "
+                                   "disassembly, optimise the robot time, and write the relations, the plan "
+                                   "and an HTML report with pictures to OUT.")
+    p.add_argument("name", nargs="?", default="bolted_plate", help="example name (default: bolted_plate; see `glare examples`)")
     p.add_argument("-o", "--output", type=Path, default=Path("out/demo"), help="folder to write (default: out/demo)")
     p.set_defaults(func=_cmd_demo)
 
 
 def _cmd_demo(args) -> int:
-    assembly = examples.load("bolted_plate")
+    from ..io.plan_json import write_plan
+    from ..optimize import optimize
+    from ..planning import plan, validate
+    from ..relations import extract_relations
+    from ..report import write_plan_report
+    from .plan import steps_table
+
+    assembly = examples.load(args.name)
     console.print(info_table(assembly))
-    written = [export_glb(assembly, args.output / "bolted_plate.glb")]
-    written += [write_mesh_folder(assembly, args.output / "bolted_plate", ".obj")[0].parent]
-    written.append(write_relations(examples.truth("bolted_plate"), args.output / "bolted_plate.relations.json"))
+    with console.status("extracting relations"):
+        relations = extract_relations(assembly)
+    counts = ", ".join(f"{n} {t}" for t, n in relations.counts().items())
+    console.print(f"relations: {counts}; threaded: {', '.join(sorted(relations.threaded)) or 'none'}")
+    with console.status("planning"):
+        result = optimize(plan(assembly, relations), assembly)
+    with console.status("validating"):
+        verdict = validate(assembly, result)
+    console.print(steps_table(result))
+    console.print(f"robot time {result.cost.total_s:.1f} s ({result.cost.method}"
+                  f"{', proven optimal' if result.cost.optimal else ''}); "
+                  f"validator: {'[green]valid[/]' if verdict.valid else '[red]INVALID[/]'}")
+    out = args.output
+    written = [write_relations(relations, out / f"{args.name}.relations.json"),
+               write_plan(result, out / f"{args.name}.plan.json"),
+               export_glb(assembly, out / f"{args.name}.glb")]
+    with console.status("rendering the report"):
+        written.append(write_plan_report(assembly, result, out / "report", relations))
     for path in written:
-        console.print(f"wrote {path}")
-    return 0
+        console.print(f"wrote {path}", highlight=False)
+    return 0 if result.success and verdict.valid else 3

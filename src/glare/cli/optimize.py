@@ -11,8 +11,9 @@ from pathlib import Path
 
 from rich.table import Table
 
-from . import command, console
 from ..model.plan import Cost, Plan
+from . import command, console
+from .plan import plan_hook
 
 __all__ = ["add_robot_arguments", "optimize_for_args", "print_cost_change"]
 
@@ -77,9 +78,9 @@ def _assembly(path: Path | None, source: str):
 
     if path is not None:
         return load_assembly(path)
-    if source.startswith("example:") and source.removeprefix("example:") in examples.names():
-        return examples.load(source.removeprefix("example:"))
-    return load_assembly(source) if source and Path(source).exists() else None
+    if source.removeprefix("example:") in examples.names() or (source and Path(source).exists()):
+        return load_assembly(source)
+    return None
 
 
 def _cmd_optimize(args) -> int:
@@ -95,3 +96,20 @@ def _cmd_optimize(args) -> int:
     print_cost_change(before, result.cost)
     console.print(f"wrote {output}")
     return 0
+
+
+def _add_plan_optimize(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--optimize", action="store_true",
+                        help="reorder the steps for minimum robot time (see `glare optimize`)")
+    add_robot_arguments(parser)
+
+
+def _apply_plan_optimize(args: argparse.Namespace, assembly, plan: Plan, relations) -> Plan:
+    if not args.optimize or not plan.steps:
+        return plan
+    before, optimised = optimize_for_args(plan, args, assembly)
+    print_cost_change(before, optimised.cost)
+    return optimised
+
+
+plan_hook(_add_plan_optimize, _apply_plan_optimize)

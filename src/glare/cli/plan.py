@@ -6,6 +6,8 @@ hook adds its arguments to the parser and gets the plan after planning, before i
 
 from __future__ import annotations
 
+import time
+from dataclasses import replace
 from pathlib import Path
 
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -21,13 +23,13 @@ from . import command, console, err_console
 
 __all__ = ["plan_hook", "steps_table", "unremoved_table", "PLAN_HOOKS"]
 
-#: Registered ``(add_arguments(parser), apply(args, assembly, plan) -> Plan)`` pairs, run in order.
+#: Registered ``(add_arguments(parser), apply(args, assembly, plan, relations) -> Plan)`` pairs, run in order.
 PLAN_HOOKS: list[tuple] = []
 
 
 def plan_hook(add_arguments, apply) -> None:
     """Extend ``glare plan``: `add_arguments(parser)` declares options, `apply(args, assembly,
-    plan)` returns the plan to write (an optimised one, say) and may print or write more."""
+    plan, relations)` returns the plan to write (an optimised one, say) and may print or write more."""
     PLAN_HOOKS.append((add_arguments, apply))
 
 
@@ -85,7 +87,7 @@ def _add_plan(sub) -> None:
                     "its disassembly by translations: relative spaces, visibility rays and collision-checked removal. "
                     "Prints one row per step; exits 3 when some part cannot be removed (the plan is still written).",
     )
-    p.add_argument("path", type=Path, help="STEP file or folder of per-part meshes")
+    p.add_argument("path", type=Path, help="STEP file, folder of per-part meshes, or example:NAME")
     p.add_argument("--relations", type=Path, help="glare.relations/1 file (default: extract geometrically)")
     p.add_argument("-o", "--output", type=Path, help="plan file to write (default: <name>.plan.json here)")
     p.add_argument("--tolerance", choices=["f", "m", "c", "v"], help="ISO 2768 class for relation extraction (default m)")
@@ -94,6 +96,8 @@ def _add_plan(sub) -> None:
                         "that already overlap at rest are handled without it")
     p.add_argument("--seed", type=int, default=0, help="seed for every sample (default 0)")
     p.add_argument("--directions", type=int, default=200, help="sphere lattice size per relative space (default 200)")
+    p.add_argument("--strict", action="store_true",
+                   help="only the directions the relations allow (the paper's mode; no whole-sphere fallback)")
     for add_arguments, _ in PLAN_HOOKS:
         add_arguments(p)
     p.set_defaults(func=_cmd_plan)
@@ -104,18 +108,30 @@ def _cmd_plan(args) -> int:
 
     tolerances = _tolerances(args.tolerance)
     assembly = load_assembly(args.path)
-    relations = read_relations(args.relations, assembly) if args.relations else None
+    relations_s = 0.0
+    if args.relations:
+        relations = read_relations(args.relations, assembly)
+    else:
+        from ..relations import extract_relations
+
+        with console.status("extracting relations"):
+            t0 = time.perf_counter()
+            relations = extract_relations(assembly, tolerances=tolerances)
+            relations_s = time.perf_counter() - t0
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   console=err_console, transient=True) as bar:
-        task = bar.add_task("relations" if relations is None else "planning", total=len(assembly))
+        task = bar.add_task("planning", total=len(assembly))
 
         def progress(done, total, part):
             bar.update(task, completed=done, description=f"removed {part}")
 
         result = plan(assembly, relations, tolerances=tolerances, interference=args.interference, seed=args.seed,
-                      n_directions=args.directions, progress=progress)
+                      n_directions=args.directions, fallback=not args.strict, progress=progress)
+    if relations_s:
+        timings = result.timings
+        result = replace(result, timings=replace(timings, relations_s=relations_s, total_s=timings.total_s + relations_s))
     for _, apply in PLAN_HOOKS:
-        result = apply(args, assembly, result)
+        result = apply(args, assembly, result, relations)
     output = args.output or Path(f"{assembly.name}.plan.json")
     write_plan(result, output)
     console.print(steps_table(result))

@@ -9,6 +9,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from . import command, console
+from .plan import plan_hook
 
 __all__: list[str] = []
 
@@ -251,3 +252,21 @@ def _cmd_blocking(args) -> int:
                           f"(in truth: {'yes' if d['in_truth'] else 'no'}; blocks at the small tolerance: "
                           f"{'yes' if d['at_small'] else 'no'}, at the large: {'yes' if d['at_large'] else 'no'})")
     return 0
+
+
+def _add_plan_report(parser) -> None:
+    parser.add_argument("--report", type=Path, metavar="DIR",
+                        help="also write pictures and index.html of the plan into DIR")
+
+
+def _apply_plan_report(args, assembly, plan, relations):
+    if args.report is not None:
+        from ..report import write_plan_report
+
+        with console.status("rendering the report"):
+            index = write_plan_report(assembly, plan, args.report, relations)
+        console.print(f"wrote {index}", highlight=False)
+    return plan
+
+
+plan_hook(_add_plan_report, _apply_plan_report)

@@ -13,6 +13,7 @@ single ``*.stl``/``*.ply``                 :func:`glare.io.meshes.read_scene_fil
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from ..errors import MissingPathError, UnsupportedFormatError
@@ -31,6 +32,7 @@ def load_assembly(path, *, deflection: float = 0.002, angular_deflection: float 
     Parameters
     ----------
     path : str or Path
+        A file or folder, or ``example:NAME`` for a built-in example (``glare examples``).
     deflection : float
         STEP only: chordal tessellation deflection as a fraction of each part's bounding-box
         diagonal.
@@ -51,6 +53,11 @@ def load_assembly(path, *, deflection: float = 0.002, angular_deflection: float 
     CorruptCadError, EmptyAssemblyError, InvalidMeshError, DuplicatePartError
         From the reader, naming the file.
     """
+    text = os.fspath(path)
+    if text.startswith("example:") and not Path(text).exists():
+        from .. import examples
+
+        return examples.load(text.removeprefix("example:"))
     path = Path(path)
     if not path.exists():
         raise MissingPathError(f"{path} does not exist; give a STEP file, a mesh file or a folder of part meshes")

@@ -825,6 +825,7 @@ class _ShardWriter:
         fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=self.root)
         with os.fdopen(fd, "wb") as handle:
             np.savez_compressed(handle, **arrays)
+        os.chmod(tmp, 0o644)               # mkstemp makes it private; shards are shared data
         os.replace(tmp, self.root / name)
         self.files.append(name)
         self._reset()

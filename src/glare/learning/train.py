@@ -370,6 +370,7 @@ class RelationSegmenter:
         try:
             with os.fdopen(fd, "wb") as handle:
                 handle.write(buffer.getvalue())
+            os.chmod(tmp, 0o644)           # mkstemp makes it private; a model file is shared
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)

@@ -157,7 +157,8 @@ def _supports(relations: list[Relation], up: np.ndarray | None) -> set[str]:
 
 class _Planner:
     def __init__(self, assembly, relations, *, tolerances, interference, n_directions, n_samples, seed, up,
-                 max_candidates, progress):
+                 max_candidates, progress, fallback=True):
+        self.fallback = fallback
         self.assembly = assembly
         self.relations = relations
         self.tolerances = tolerances
@@ -304,8 +305,9 @@ class _Planner:
             removed: list[tuple[str, int, _Try, list]] = []
             tiers = [("relations", [x for x in order if x[1] not in supports and x[1] not in bases]),
                      ("relations", [x for x in order if x[1] in supports and x[1] not in bases]),
-                     ("relations", [x for x in order if x[1] in bases]),
-                     ("sphere", order)]
+                     ("relations", [x for x in order if x[1] in bases])]
+            if self.fallback:
+                tiers.append(("sphere", order))
             for mode, tier in tiers:
                 if mode == "sphere":
                     log.debug("level %d: the relations let no part out; trying every direction", level)
@@ -375,6 +377,7 @@ def plan(
     seed: int = 0,
     up=(0.0, 0.0, 1.0),
     max_candidates: int = 8,
+    fallback: bool = True,
     progress=None,
 ) -> Plan:
     """Plan the disassembly of `assembly` by translations (paper algorithms 1–3).
@@ -404,6 +407,11 @@ def plan(
     max_candidates : int
         Candidate directions (clusters) collision-checked per part and try (three times as
         many in the whole-sphere fallback).
+    fallback : bool
+        When a round removes nothing along the directions the relations allow, retry every
+        part along the whole sphere (default). False is the paper's strict mode: the
+        relations alone decide where a part may go, so a wrong relation makes planning fail
+        and a person re-annotates (the annotator's failure loop).
     progress : callable or None
         Called as ``progress(removed, total, part)`` after each removal.
 
@@ -439,7 +447,7 @@ def plan(
     _check_relations(assembly, relations)
     planner = _Planner(assembly, relations, tolerances=tolerances, interference=interference,
                        n_directions=int(n_directions), n_samples=int(n_samples), seed=seed, up=up,
-                       max_candidates=int(max_candidates), progress=progress)
+                       max_candidates=int(max_candidates), progress=progress, fallback=bool(fallback))
     result = planner.run()
     total = time.perf_counter() - t_start
     t = planner.times
