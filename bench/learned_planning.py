@@ -70,6 +70,8 @@ def main(argv=None) -> int:
     parser.add_argument("--classes", default="none,f,m,c,v")
     parser.add_argument("--max-parts", type=int, default=None, help="skip assemblies with more parts")
     parser.add_argument("--interference", type=float, default=0.0, help="passed to plan and validate")
+    parser.add_argument("--relations", default="learned", choices=("learned", "truth"),
+                        help="truth: plan with the true relations instead, the control for the same displacements")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
@@ -81,7 +83,7 @@ def main(argv=None) -> int:
     from glare.relations.metrics import compare
     from glare.tolerances import tolerance
 
-    seg = RelationSegmenter.load(args.model or DEFAULT_MODEL, best=True)
+    seg = RelationSegmenter.load(args.model or DEFAULT_MODEL, best=True) if args.relations == "learned" else None
     if args.dataset:
         info = json.loads((args.dataset / "dataset.json").read_text())
         names = info["splits"][args.split]["assemblies"]
@@ -100,7 +102,7 @@ def main(argv=None) -> int:
             rng = np.random.default_rng([args.seed, len(rows)])
             moved = displaced(assembly, truth, cls, rng)
             t0 = time.perf_counter()
-            learned = extract_learned_relations(moved, segmenter=seg)
+            learned = extract_learned_relations(moved, segmenter=seg) if args.relations == "learned" else truth
             t1 = time.perf_counter()
             try:
                 result = plan(moved, learned, interference=args.interference, seed=args.seed)

@@ -1,8 +1,7 @@
-"""End to end: every built-in example and the small shared assemblies get a plan the
-validator accepts. The big shared ones (pump, truck, clutch: 20-30 s each) run with
-``GLARE_E2E_SHARED=1`` and in ``bench/plan_folder.py``."""
+"""End to end: every built-in example and every shared assembly gets a plan the validator
+accepts, from the STEP file with extracted relations (the normal pipeline) and from the meshes
+with no relations at all (geometry alone)."""
 
-import os
 from pathlib import Path
 
 import pytest
@@ -18,6 +17,10 @@ SMALL = ["freecad-aplan/001_bourjault_pen_simple/meshes", "freecad-aplan/002_bou
          "asap/beam_assembly"]
 BIG = ["freecad-aplan/003_multiplate_clutch/meshes", "freecad-aplan/006_diaphragm_pump/meshes",
        "freecad-aplan/008_toy_truck/meshes"]
+STEP = ["freecad-aplan/001_bourjault_pen_simple/asm_bourjault_ballpoint.stp",
+        "freecad-aplan/002_bourjault_pen_complex/asm_bourjault_ballpoint.stp",
+        "freecad-aplan/006_diaphragm_pump/asm_diaphragm_pump.step",
+        "freecad-aplan/008_toy_truck/asm_cement_mixer_truck.stp"]
 
 
 def _truth(name):
@@ -43,13 +46,23 @@ def _shared(paths):
 
 @pytest.mark.e2e
 @pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/data is not here (a user's clone)")
-@pytest.mark.parametrize("path", _shared(SMALL) + [
-    pytest.param(p, id=p.split("/")[1], marks=pytest.mark.skipif(not os.environ.get("GLARE_E2E_SHARED"),
-                                                                  reason="set GLARE_E2E_SHARED=1 (slow)"))
-    for p in BIG])
+@pytest.mark.parametrize("path", _shared(SMALL + BIG))
 def test_shared_assemblies_come_apart_by_translation(path):
     assembly = load_assembly(SHARED / path)
     result = plan(assembly, RelationalModel())
+    report = validate(assembly, result)
+    assert report.valid, report.failures
+    assert result.success, [u.part for u in result.unremoved]
+
+
+@pytest.mark.e2e
+@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/data is not here (a user's clone)")
+@pytest.mark.parametrize("path", _shared(STEP))
+def test_shared_step_files_with_extracted_relations(path):
+    from glare.relations import extract_relations
+
+    assembly = load_assembly(SHARED / path)
+    result = plan(assembly, extract_relations(assembly))
     report = validate(assembly, result)
     assert report.valid, report.failures
     assert result.success, [u.part for u in result.unremoved]

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from rich.table import Table
 
+from ..errors import InputError
 from . import command, console
 
 __all__: list[str] = []
@@ -37,6 +38,10 @@ def _add_relations(sub) -> None:
     p.add_argument("--no-detect-threads", action="store_true",
                    help="do not suggest threaded parts from thread faces or fastener names")
     p.add_argument("--png", type=Path, default=None, help="also draw the assembly with its relation regions")
+    p.add_argument("--learned", action="store_true",
+                   help="predict the relations with the PointNet++ segmenter instead (needs the 'learn' extra)")
+    p.add_argument("--model", type=Path, default=None,
+                   help="segmenter checkpoint for --learned (default: the model shipped with glare)")
     p.set_defaults(func=_cmd_relations)
 
 
@@ -55,18 +60,27 @@ def _table(model) -> Table:
 
 
 def _cmd_relations(args) -> int:
-    from ..io import load_assembly, write_relations
-    from ..relations import extract_relations
     from dataclasses import replace
 
+    from ..io import load_assembly, write_relations
+    from ..relations import extract_relations
     from ..tolerances import TOLERANCES
 
     tolerances = replace(TOLERANCES.with_class(args.tolerance), clearance_series=args.clearance_series)
     with console.status(f"loading {args.path}"):
         assembly = load_assembly(args.path)
+    if args.model is not None and not args.learned:
+        raise InputError("--model only applies with --learned")
     with console.status(f"finding relations among {len(assembly)} parts"):
-        model = extract_relations(assembly, tolerances=tolerances,
-                                  threaded=args.threaded, detect_threads=not args.no_detect_threads)
+        if args.learned:
+            from ..learning import extract_learned_relations
+
+            model = extract_learned_relations(assembly, args.model, tolerances=tolerances)
+            if args.threaded:
+                model = replace(model, threaded=model.threaded | set(args.threaded))
+        else:
+            model = extract_relations(assembly, tolerances=tolerances,
+                                      threaded=args.threaded, detect_threads=not args.no_detect_threads)
     console.print(_table(model))
     counts = model.counts()
     detected = sorted(model.threaded - set(args.threaded))
