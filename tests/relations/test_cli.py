@@ -1,5 +1,7 @@
 """glare relations: table, file, picture, errors."""
 
+import pytest
+
 from glare import examples
 from glare.cli import main
 from glare.io import read_relations
@@ -45,3 +47,13 @@ def test_clearance_series_decides_the_loose_shaft(tmp_path):
                      "--clearance-series", series]) == 0
         pairs[series] = {tuple(sorted(r.parts)) for r in read_relations(out) if r.type.value == "concentric"}
     assert pairs["coarse"] - pairs["medium"] == {("cap", "shaft"), ("housing", "shaft")}
+
+
+def test_learned_relations_come_from_the_shipped_model(tmp_path):
+    pytest.importorskip("torch")
+    out = tmp_path / "learned.json"
+    assert main(["relations", str(examples.path("stack")), "--learned", "-o", str(out)]) == 0
+    model = read_relations(out, examples.load("stack"))
+    assert len(model) > 0 and {r.source.value for r in model} == {"learned"}
+    assert all(0.0 < r.confidence <= 1.0 for r in model)
+    assert main(["relations", str(examples.path("stack")), "--model", str(out)]) == 2

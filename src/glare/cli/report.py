@@ -82,8 +82,10 @@ def _add_bench(sub) -> None:
                    "(default 4096)")
     p.add_argument("--ray", default=None, metavar="ADDRESS",
                    help="'local' for a Ray started here, or a cluster address ('auto', 'ray://head:10001')")
-    p.add_argument("--truth-relations", action="store_true",
-                   help="plan with the dataset's true relations where it has them (default: extract them)")
+    p.add_argument("--relations", choices=("extract", "truth", "learned", "none"), default="extract",
+                   help="where the planner's relations come from: extracted geometrically (default), the "
+                        "dataset's true ones where it has them, predicted by the shipped segmenter (no human), "
+                        "or none")
     p.add_argument("--planner", default="glare.planning:plan", help="module:function or file.py:function "
                    "of the planner to benchmark (default glare.planning:plan)")
     p.add_argument("--validator", default="glare.planning:validate", help="module:function of the validator")
@@ -99,7 +101,7 @@ def _cmd_bench(args) -> int:
     from ..report.statistics import bucket_table, write_report
 
     options = BenchOptions(timeout_s=args.timeout, memory_mb=args.memory,
-                           relations="truth" if args.truth_relations else "extract",
+                           relations=args.relations,
                            optimize=not args.no_optimize, pictures=not args.no_pictures, seed=args.seed,
                            planner=args.planner, validator=args.validator)
     cases = discover_all(args.source)

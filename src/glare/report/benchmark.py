@@ -90,9 +90,10 @@ class BenchOptions:
         Wall-clock limit per assembly (load to validation).
     memory_mb : int
         Address-space limit of each child process (``RLIMIT_AS``); 0 for none.
-    relations : {"extract", "truth", "none"}
+    relations : {"extract", "truth", "learned", "none"}
         Plan with geometrically extracted relations, with the dataset's true ones where
-        it has them (the paper's human-verified setting), or with none (the planner
+        it has them (the paper's human-verified setting), with relations predicted by the
+        shipped segmenter (the paper's table 2: no human), or with none (the planner
         extracts its own, or needs none).
     optimize : bool
         Order the plan with :func:`glare.optimize.optimize` when it is installed.
@@ -124,8 +125,8 @@ class BenchOptions:
             raise InputError(f"timeout must be positive seconds, got {self.timeout_s}")
         if self.memory_mb < 0:
             raise InputError(f"memory limit must be >= 0 MB (0 = none), got {self.memory_mb}")
-        if self.relations not in ("extract", "truth", "none"):
-            raise InputError(f"relations must be 'extract', 'truth' or 'none', got {self.relations!r}")
+        if self.relations not in ("extract", "truth", "learned", "none"):
+            raise InputError(f"relations must be 'extract', 'truth', 'learned' or 'none', got {self.relations!r}")
 
 
 def case_filename(name: str) -> str:
@@ -339,6 +340,10 @@ def run_case(case: Case, options: BenchOptions = BenchOptions()) -> dict:
             relations = truth
         elif options.relations == "none":
             relations = None
+        elif options.relations == "learned":
+            from ..learning import extract_learned_relations
+
+            relations = extract_learned_relations(assembly)
         else:
             from ..relations import extract_relations
 
