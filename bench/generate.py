@@ -16,7 +16,6 @@ import argparse
 import json
 import os
 import platform
-import subprocess
 import sys
 import tempfile
 import time
@@ -24,14 +23,7 @@ from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
-
-
-def _commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              cwd=Path(__file__).parent, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+from _provenance import git_commit as _commit
 
 
 def _compare(out: Path, rows: list[dict], count: int) -> dict:

@@ -14,32 +14,14 @@ import json
 import os
 import platform
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+from _provenance import git_commit as _commit, cpu as _cpu
 
 ROOT = Path(__file__).resolve().parents[1]
 TRUCK = ROOT.parent / "shared" / "data" / "freecad-aplan" / "008_toy_truck" / "asm_cement_mixer_truck.stp"
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def _commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
-                              check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def _parse_seconds(path: Path) -> float:

@@ -142,3 +142,17 @@ class TestDataset:
     def test_missing_dataset(self, tmp_path):
         with pytest.raises(MissingPathError, match="glare dataset"):
             PairDataset(tmp_path / "nope")
+
+
+def test_a_relation_with_faces_but_no_region_labels_its_faces_near_the_plane():
+    import numpy as np
+
+    from glare.learning.data import relation_labels
+    from glare.model import Relation
+
+    points = np.array([[0, 0, 0.0], [0, 0, 0.01], [0, 0, 5.0], [1, 0, 0.0]])
+    parts = np.array(["a", "a", "a", "b"])
+    face_ids = np.array([3, 3, 3, 7])
+    relation = Relation("congruent", ("a", "b"), [0, 0, 0], [0, 0, 1], faces=((3,), (7,)))
+    labels = relation_labels(points, np.tile([0, 0, 1.0], (4, 1)), parts, face_ids, [relation], thickness=0.1)
+    assert labels.tolist() == [1, 1, 0, 1]

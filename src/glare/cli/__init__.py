@@ -57,21 +57,9 @@ def main(argv=None) -> int:
         return 130
 
 
-_GROUPS = ("io", "relations", "plan", "optimize", "generate", "report", "learning", "annotate")
-
-
-def _register_groups() -> None:
-    import importlib
-
-    for group in _GROUPS:
-        try:
-            importlib.import_module(f"{__name__}.{group}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"{__name__}.{group}":
-                raise
-
-
-_register_groups()
+# Importing a group registers its commands, in this order in `glare --help`; `plan` comes
+# before the groups that extend it with plan_hook (optimize, report).
+from . import io, relations, plan, optimize, generate, report, learning, annotate  # noqa: E402,F401
 
 if __name__ == "__main__":
     sys.exit(main())

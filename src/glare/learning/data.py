@@ -414,6 +414,14 @@ def _contact_coords(points, normals, origin, direction, u, v, relation: Relation
     return out
 
 
+def _near_plane_or_axis(points: np.ndarray, relation: Relation, thickness: float) -> np.ndarray:
+    """(n,) bool: congruent, within `thickness` of the contact plane; axial, every point (its
+    cylindrical faces already place it, and a relation without a region carries no radius)."""
+    if relation.is_axial:
+        return np.ones(len(points), bool)
+    return np.abs((points - relation.origin) @ relation.direction) <= thickness
+
+
 def _inside_volume(points: np.ndarray, relation: Relation, thickness: float) -> np.ndarray | None:
     """Mask of points inside the relation volume; None when the relation has no region."""
     region = relation.region
