@@ -36,7 +36,7 @@ from embreex import rtcore_scene
 from embreex.mesh_construction import TriangleMesh
 
 from ..errors import InputError, PlanFileError
-from ..model.assembly import Assembly
+from ..model.assembly import Assembly, Part, SurfaceType
 from ..model.plan import Plan
 from ..tolerances import TOLERANCES, Tolerances
 from .collision import entering_hits, frame, inset_vertices, shadow_overlap
@@ -144,6 +144,7 @@ class _Samples:
         offsets = np.vstack([edge_normal[ei] * scale[ei, None], fn, fn[tri]])
         self.offsets, self.inset = offsets, inset
         self._trimesh = mesh
+        self.shrink = 0.0
         self._set(_Mesh(mesh.vertices, mesh.faces))
 
     def _set(self, mesh: _Mesh) -> None:
@@ -156,15 +157,17 @@ class _Samples:
                      indices=mesh.faces.astype(np.int32))
 
     def shrunk(self, shrink: float) -> "_Samples":
-        """The same part with every face moved `shrink` inward (samples and mesh)."""
+        """The same part with every face moved `shrink` further inward (samples and mesh)."""
         out = object.__new__(_Samples)
         out.name, out.index, out.weight = self.name, self.index, self.weight
         out.offsets, out.inset, out._trimesh = self.offsets, self.inset, self._trimesh
-        out._set(_Mesh(inset_vertices(self._trimesh, shrink), self.mesh.faces))
+        out.shrink = self.shrink + shrink
+        out._set(_Mesh(inset_vertices(self._trimesh, out.shrink), self.mesh.faces))
         return out
 
     def box_in(self, axes: np.ndarray) -> np.ndarray:
-        projected = self.mesh.vertices @ axes.T
+        """(2, 3) extent of the part as modelled (not shrunk) in the frame `axes`."""
+        projected = np.asarray(self._trimesh.vertices) @ axes.T
         return np.array([projected.min(axis=0), projected.max(axis=0)])
 
 
@@ -216,6 +219,29 @@ class _Pair:
             else:
                 hi = mid
         self.parts = (make(a, 1.25 * hi), make(b, 1.25 * hi))
+
+
+def chord_error(part: Part) -> float:
+    """How far the part's triangles fall short of its curved B-rep faces (units).
+
+    A tessellated hole's flat facets stand inside the true bore by their sagitta, so a shaft
+    that fits exactly pokes into them; the validator removes that much material from every
+    obstacle so an exact fit slides. Estimated on the cylindrical faces, from the edge
+    midpoints of their triangles: ``max(radius - distance to the axis)``, capped at a tenth
+    of the radius. 0 for parts without B-rep faces.
+    """
+    worst = 0.0
+    for face in part.faces:
+        if face.surface is not SurfaceType.CYLINDER or not np.isfinite(face.radius) or face.radius <= 0:
+            continue
+        tri = part.triangles[face.triangles[0]:face.triangles[1]]
+        if len(tri) == 0:
+            continue
+        v = part.vertices
+        mid = 0.5 * (v[tri] + v[np.roll(tri, -1, axis=1)]).reshape(-1, 3) - face.origin
+        radial = np.linalg.norm(mid - np.outer(mid @ face.direction, face.direction), axis=1)
+        worst = max(worst, min(float(np.max(face.radius - radial)), 0.1 * face.radius))
+    return worst
 
 
 def _in_shadow(points: np.ndarray, axes: np.ndarray, box: np.ndarray) -> np.ndarray:
@@ -276,7 +302,9 @@ def validate(
     def samples(name: str) -> _Samples:
         if name not in cache:
             part = assembly.part(name)
-            cache[name] = _Samples(part.mesh, inset, spacing * max(part.diagonal, 1e-9), max_samples, seeds[name], name)
+            made = _Samples(part.mesh, inset, spacing * max(part.diagonal, 1e-9), max_samples, seeds[name], name)
+            chord = chord_error(part)
+            cache[name] = made.shrunk(chord) if chord > contact else made
         return cache[name]
 
     failures: list[StepFailure] = []
