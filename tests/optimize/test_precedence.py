@@ -48,3 +48,13 @@ def test_no_after_no_levels_means_free_order():
 def test_transitive_closure_of_a_chain():
     chain = np.eye(4, k=1, dtype=bool)
     assert transitive_closure(chain).sum() == 6
+
+
+def test_pairs_overlapping_at_rest_keep_their_plan_order():
+    from glare.model import Step
+    from glare.optimize.precedence import precedence_matrix
+
+    steps = [Step(i, n, 0, "free", (0, 0, 1), 1.0, after=()) for i, n in enumerate(["screw", "cap", "plate"])]
+    steps[2] = Step(2, "plate", 0, "free", (0, 0, 1), 1.0, after=("cap",))
+    before, _ = precedence_matrix(steps, interfering=[("plate", "screw")])
+    assert before[0, 2] and before[1, 2] and not before[0, 1]

@@ -230,7 +230,7 @@ def build_instance(plan: Plan, assembly: Assembly | None = None, robot: Robot | 
     change[:n, :n] = robot.tool_change_s * (names[:, None] != names[None, :])
     if robot.initial_tool is not None:
         change[n, :n] = robot.tool_change_s * (names != robot.initial_tool)
-    before, rule = precedence_matrix(steps)
+    before, rule = precedence_matrix(steps, plan.interfering)
     return Instance(tuple(s.part for s in steps), tools, service, motion, change, before, rule)
 
 

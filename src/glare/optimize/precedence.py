@@ -54,12 +54,17 @@ def transitive_closure(before: np.ndarray) -> np.ndarray:
     return closed
 
 
-def precedence_matrix(steps: Sequence[Step]) -> tuple[np.ndarray, str]:
+def precedence_matrix(steps: Sequence[Step], interfering: Sequence[tuple[str, str]] = ()) -> tuple[np.ndarray, str]:
     """The precedence relation over `steps` (in the plan's order) and which rule gave it.
 
     Parameters
     ----------
     steps : sequence of Step, length n
+    interfering : sequence of (str, str)
+        Pairs that already overlap at rest (``Plan.interfering``). Their plan order is kept
+        under the `after` rule: a sweep judges such a pair by new penetration only, a
+        judgement another collision method may draw differently, so the order the planner
+        checked is the only one known to be safe.
 
     Returns
     -------
@@ -87,6 +92,10 @@ def precedence_matrix(steps: Sequence[Step]) -> tuple[np.ndarray, str]:
                 a = index.get(name)
                 if a is not None and a != b:
                     before[a, b] = True
+        for pair in interfering:
+            i, j = sorted(index.get(p, -1) for p in pair)
+            if i >= 0:
+                before[i, j] = True
         broken = np.argwhere(np.tril(before))
         if not len(broken):
             return transitive_closure(before), AFTER
