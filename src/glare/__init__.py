@@ -15,6 +15,10 @@ from .errors import GlareError, InputError
 from .io import load_assembly, read_plan, read_relations, write_plan, write_relations
 from .tolerances import TOLERANCES, Tolerances, tolerance
 
+# Eager, unlike the stages below: the subpackage glare.optimize has the function's name, and
+# importing the subpackage first would bind the module where users expect the function.
+from .optimize import optimize  # noqa: E402
+
 _logging.getLogger("glare").addHandler(_logging.NullHandler())
 
 __version__ = "0.1.0"
@@ -25,7 +29,6 @@ _LAZY = {
     "extract_relations": "glare.relations",
     "plan": "glare.planning",
     "validate": "glare.planning",
-    "optimize": "glare.optimize",
 }
 
 
