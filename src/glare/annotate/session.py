@@ -26,7 +26,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from ..errors import EditConflictError, InputError, RelationsFileError
-from ..io.relations_json import atomic_write_text, relation_to_dict, relations_from_dict, relations_to_dict
+from ..io.atomic import atomic_write_text
+from ..io.relations_json import relation_to_dict, relations_from_dict, relations_to_dict
 from ..model.assembly import Assembly
 from ..model.plan import Plan
 from ..model.relation import RelationalModel, RelationSource, RelationType

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import GenerationError, InputError
-from ..io.relations_json import atomic_write_text
+from ..io.atomic import atomic_write_text
 from .builder import Builder, Generated
 from .checks import check_generated
 from .families import FAMILIES

@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..io.relations_json import atomic_write_text, write_relations
+from ..io.atomic import atomic_write_text
+from ..io.relations_json import write_relations
 from ..model.assembly import Assembly
 from ..model.relation import RelationType
 from ..tolerances import ToleranceClass, tolerance

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.relations_json import atomic_write_text, write_relations
+from ..io.atomic import atomic_write_text
+from ..io.relations_json import write_relations
 from .builder import Generated
 from .csg import to_occ
 from .truth import truth_to_dict

@@ -18,8 +18,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +34,7 @@ from ..errors import (
     UnknownPartError,
 )
 from ..model.assembly import Assembly, Part
+from .atomic import atomic_write_bytes
 
 __all__ = [
     "MESH_SUFFIXES", "SCENE_SUFFIXES",
@@ -44,10 +43,6 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
-
-# The process umask, read once (os.umask can only be read by setting it).
-_UMASK = os.umask(0o022)
-os.umask(_UMASK)
 
 #: Suffixes of per-part mesh files in a folder.
 MESH_SUFFIXES = (".obj", ".stl", ".ply")
@@ -257,27 +252,12 @@ def read_scene_file(path) -> Assembly:
     return Assembly(name=path.stem, parts=parts, units="mm", source=str(path))
 
 
-def _atomic_write_bytes(path: Path, data: bytes) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-        # mkstemp creates 0600; give the file the permissions a plain open() would
-        os.chmod(tmp, 0o666 & ~_UMASK)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
 def write_glb(assembly: Assembly, path) -> Path:
     """Write `assembly` as binary glTF: one node per part, named like the part, world frame."""
     scene = trimesh.Scene()
     for part in assembly.parts:
         scene.add_geometry(part.mesh, node_name=part.name, geom_name=part.name)
-    return _atomic_write_bytes(Path(path), scene.export(file_type="glb"))
+    return atomic_write_bytes(Path(path), scene.export(file_type="glb"))
 
 
 def write_mesh_folder(assembly: Assembly, folder, suffix: str = ".obj") -> list[Path]:
@@ -288,5 +268,5 @@ def write_mesh_folder(assembly: Assembly, folder, suffix: str = ".obj") -> list[
     out = []
     for part in assembly.parts:
         data = part.mesh.export(file_type=suffix.lstrip("."))
-        out.append(_atomic_write_bytes(folder / f"{part.name}{suffix}", data.encode() if isinstance(data, str) else data))
+        out.append(atomic_write_bytes(folder / f"{part.name}{suffix}", data.encode() if isinstance(data, str) else data))
     return out

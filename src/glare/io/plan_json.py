@@ -9,7 +9,7 @@ from pathlib import Path
 from ..errors import InputError, PlanFileError
 from ..model.assembly import Assembly
 from ..model.plan import Cost, Plan, Primitive, Step, Timings, Unremoved
-from .relations_json import atomic_write_text
+from .atomic import atomic_write_text
 
 __all__ = ["FORMAT", "plan_to_dict", "plan_from_dict", "read_plan", "write_plan"]
 

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +18,9 @@ from ..errors import InputError, RelationsFileError
 from ..model.assembly import Assembly
 from ..model.relation import Region, Relation, RelationalModel
 from ..tolerances import TOLERANCES, Tolerances
+from .atomic import atomic_write_text
 
-__all__ = ["FORMAT", "relations_to_dict", "relations_from_dict", "read_relations", "write_relations", "atomic_write_text"]
+__all__ = ["FORMAT", "relations_to_dict", "relations_from_dict", "read_relations", "write_relations"]
 
 FORMAT = "glare.relations/1"
 
@@ -151,34 +150,6 @@ def read_relations(path, assembly: Assembly | None = None) -> RelationalModel:
         return relations_from_dict(data, assembly)
     except RelationsFileError as exc:
         raise RelationsFileError(f"{path}: {exc}") from None
-
-
-def atomic_write_text(path, text: str) -> Path:
-    """Write `text` to a temporary file beside `path`, fsync it, then rename it over `path`.
-
-    The file keeps the mode of the one it replaces, or gets the usual 0666 & ~umask
-    (mkstemp alone would leave it readable by its owner only).
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if path.exists():
-        mode = path.stat().st_mode & 0o777
-    else:
-        umask = os.umask(0)
-        os.umask(umask)
-        mode = 0o666 & ~umask
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        os.fchmod(fd, mode)
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def write_relations(model: RelationalModel, path) -> Path:

@@ -36,7 +36,7 @@ import trimesh
 from trimesh.ray.ray_pyembree import RayMeshIntersector
 
 from ..errors import InputError
-from ..io.relations_json import atomic_write_text as write_text
+from ..io.atomic import atomic_write_text as write_text
 from ..model.assembly import Assembly
 from ..tolerances import TOLERANCES, Tolerances
 

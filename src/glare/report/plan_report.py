@@ -12,7 +12,7 @@ import logging
 from pathlib import Path
 
 from ..errors import InputError
-from ..io.relations_json import atomic_write_text as write_text
+from ..io.atomic import atomic_write_text as write_text
 from ..model.assembly import Assembly
 from ..model.plan import Plan, direction_label
 from ..model.relation import RelationalModel

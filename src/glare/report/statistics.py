@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.relations_json import atomic_write_text as write_text
+from ..io.atomic import atomic_write_text as write_text
 from .benchmark import read_results
 
 __all__ = [
