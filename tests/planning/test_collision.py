@@ -46,3 +46,22 @@ def test_inset_moves_every_face_of_a_corner_inward():
     cube = trimesh.creation.box(extents=(2, 2, 2))
     moved = inset_vertices(cube, 0.1)
     assert np.allclose(np.abs(moved), 0.9)
+
+
+def test_a_ray_along_a_face_grazes_it_and_does_not_enter():
+    """Regression: a bolt sliding out of its exact-fit nut was rejected because embree hit a
+    long shank sliver whose normal is at right angles to the sweep, up to rounding."""
+    from embreex import rtcore_scene
+    from embreex.mesh_construction import TriangleMesh
+
+    from glare.planning.collision import entering_hits
+
+    vertices = np.array([[0, -1, -1], [0, 1, -1], [0, 0, 1]], dtype=np.float32)
+    scene = rtcore_scene.EmbreeScene()
+    TriangleMesh(scene=scene, vertices=vertices, indices=np.array([[0, 1, 2]], dtype=np.int32))
+    origins = np.array([[-1.0, 0.0, 0.0]])
+    direction = np.array([1.0, 0.0, 0.0])
+    offset = np.zeros(3)
+    facing = entering_hits(scene, offset, np.array([[-1.0, 0.0, 0.0]]), origins, direction, np.inf, 1e-9)
+    grazing = entering_hits(scene, offset, np.array([[-1e-13, 1.0, 0.0]]), origins, direction, np.inf, 1e-9)
+    assert facing.tolist() == [True] and grazing.tolist() == [False]

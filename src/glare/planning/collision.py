@@ -416,6 +416,10 @@ class CollisionWorld:
         return bool(entering_hits(target.scene, target.lo, target.mesh.face_normals, origins, d, end, skip).any())
 
 
+#: |cos| between a ray and a face normal below which the ray grazes the face.
+_GRAZING = 1e-6
+
+
 def entering_hits(scene, offset: np.ndarray, face_normals: np.ndarray, origins: np.ndarray, direction: np.ndarray,
                   end: float, skip: float, max_layers: int = 16, exempt=None) -> np.ndarray:
     """Which rays enter the scene's mesh (hit a front face) at a distance in ``(skip, end]``.
@@ -456,7 +460,9 @@ def entering_hits(scene, offset: np.ndarray, face_normals: np.ndarray, origins: 
         t = travelled[live] + np.where(missed, np.inf, hit["tfar"])
         in_range = ~missed & (t <= end)
         front = np.zeros(len(live), dtype=bool)
-        front[in_range] = face_normals[prim[in_range]] @ direction < 0.0
+        # A face the ray runs along (normal at right angles, up to rounding) is grazed, not
+        # entered: long slivers on a shaft parallel to the sweep gave such hits.
+        front[in_range] = face_normals[prim[in_range]] @ direction < -_GRAZING
         counted = in_range & front & (t > skip)
         if exempt is not None and counted.any():
             where = np.flatnonzero(counted)
