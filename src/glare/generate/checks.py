@@ -103,17 +103,13 @@ def _near_pairs(boxes: np.ndarray, pad: float) -> np.ndarray:
 
 
 def _components(n: int, edges) -> int:
-    parent = list(range(n))
+    """Number of connected components of the graph on `n` nodes with `edges` (pairs)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
 
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
-    for i, j in edges:
-        parent[find(i)] = find(j)
-    return len({find(i) for i in range(n)})
+    edges = np.asarray(list(edges), dtype=np.int64).reshape(-1, 2)
+    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return int(connected_components(graph, directed=False)[0])
 
 
 def check_generated(gen: Generated, *, sweep: bool = True, validate: bool = True) -> CheckReport:

@@ -21,12 +21,11 @@ parts no translation separates. ``rotation`` maps the design frame to the world.
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
+from ..io.atomic import read_json
 from ..model.plan import Plan, Primitive, PrimitiveType, SDof, Step, Unremoved
 from .builder import Generated
 
@@ -62,13 +61,7 @@ def truth_to_dict(gen: Generated) -> dict:
 
 def read_truth(path) -> dict:
     """Read a ``truth.json`` and check its format tag."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"truth file {path} does not exist") from None
-    except json.JSONDecodeError as exc:
-        raise InputError(f"truth file {path} is not valid JSON: {exc}") from None
+    data = read_json(path, "truth file", InputError)
     if not isinstance(data, dict) or data.get("format") != TRUTH_FORMAT:
         raise InputError(f"{path}: 'format' must be {TRUTH_FORMAT!r}")
     return data

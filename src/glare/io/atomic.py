@@ -1,12 +1,14 @@
-"""Writing files so that nothing a user made is lost: a temporary file, then a rename."""
+"""Files on disk: atomic writes (a temporary file, then a rename, so nothing a user made is
+lost) and JSON reads that fail with the caller's error, never a decoder traceback."""
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_write_bytes", "atomic_write_text"]
+__all__ = ["atomic_write_bytes", "atomic_write_text", "read_json"]
 
 
 def atomic_write_bytes(path, data: bytes) -> Path:
@@ -41,3 +43,15 @@ def atomic_write_bytes(path, data: bytes) -> Path:
 def atomic_write_text(path, text: str) -> Path:
     """:func:`atomic_write_bytes` of `text` encoded as UTF-8."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def read_json(path, what: str, error: type[Exception]):
+    """The parsed JSON of `path`, or `error` saying that the `what` (``"plan file"``) is
+    missing or not JSON, never a decoder traceback."""
+    path = Path(path)
+    if not path.is_file():
+        raise error(f"{what} {path} does not exist")
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise error(f"{what} {path} is not valid JSON: {exc}") from None

@@ -9,7 +9,7 @@ from pathlib import Path
 from ..errors import InputError, PlanFileError
 from ..model.assembly import Assembly
 from ..model.plan import Cost, Plan, Primitive, Step, Timings, Unremoved
-from .atomic import atomic_write_text
+from .atomic import atomic_write_text, read_json
 
 __all__ = ["FORMAT", "plan_to_dict", "plan_from_dict", "read_plan", "write_plan"]
 
@@ -126,13 +126,7 @@ def plan_from_dict(data, assembly: Assembly | None = None) -> Plan:
 
 
 def read_plan(path, assembly: Assembly | None = None) -> Plan:
-    path = Path(path)
-    if not path.is_file():
-        raise PlanFileError(f"plan file {path} does not exist")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise PlanFileError(f"plan file {path} is not valid JSON: {exc}") from None
+    data = read_json(path, "plan file", PlanFileError)
     try:
         return plan_from_dict(data, assembly)
     except PlanFileError as exc:

@@ -18,7 +18,7 @@ from ..errors import InputError, RelationsFileError
 from ..model.assembly import Assembly
 from ..model.relation import Region, Relation, RelationalModel
 from ..tolerances import TOLERANCES, Tolerances
-from .atomic import atomic_write_text
+from .atomic import atomic_write_text, read_json
 
 __all__ = ["FORMAT", "relations_to_dict", "relations_from_dict", "read_relations", "write_relations"]
 
@@ -139,13 +139,7 @@ def relations_from_dict(data, assembly: Assembly | None = None, *, tolerances: T
 
 
 def read_relations(path, assembly: Assembly | None = None) -> RelationalModel:
-    path = Path(path)
-    if not path.is_file():
-        raise RelationsFileError(f"relations file {path} does not exist")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise RelationsFileError(f"relations file {path} is not valid JSON: {exc}") from None
+    data = read_json(path, "relations file", RelationsFileError)
     try:
         return relations_from_dict(data, assembly)
     except RelationsFileError as exc:

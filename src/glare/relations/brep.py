@@ -385,24 +385,19 @@ def _contacts(group: list[_Match]) -> list[list[_Match]]:
     So a face split in two, or one face pair touching in two strips, is one contact, and
     two separate face pairs in one plane (the two ledges of a T-slot) are two.
     """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
     n = len(group)
-    parent = list(range(n))
-
-    def root(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for i in range(n):
-        for j in range(i + 1, n):
-            mi, mj = group[i], group[j]
-            if (mi.faces[0] == mj.faces[0] or mi.faces[1] == mj.faces[1]
-                    or mi.geometry[0].intersects(mj.geometry[0])):
-                parent[root(j)] = root(i)
+    edges = [(i, j) for i in range(n) for j in range(i + 1, n)
+             if (group[i].faces[0] == group[j].faces[0] or group[i].faces[1] == group[j].faces[1]
+                 or group[i].geometry[0].intersects(group[j].geometry[0]))]
+    edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    labels = connected_components(graph, directed=False)[1]
     out: dict[int, list[_Match]] = {}
-    for i in range(n):
-        out.setdefault(root(i), []).append(group[i])
+    for i, label in enumerate(labels):
+        out.setdefault(int(label), []).append(group[i])
     return list(out.values())
 
 

@@ -37,6 +37,7 @@ from trimesh.ray.ray_pyembree import RayMeshIntersector
 
 from ..errors import InputError
 from ..io.atomic import atomic_write_text as write_text
+from ..io.atomic import read_json
 from ..model.assembly import Assembly
 from ..tolerances import TOLERANCES, Tolerances
 
@@ -270,13 +271,7 @@ def read_blocking_graph(path) -> set[tuple[str, str]]:
 
 def read_directions(path) -> dict[str, tuple[float, float, float]]:
     """Directions from JSON: a list of [x, y, z] or an object of name -> [x, y, z]."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"directions file {path} does not exist") from None
-    except json.JSONDecodeError as exc:
-        raise InputError(f"directions file {path} is not JSON: {exc}") from None
+    data = read_json(path, "directions file", InputError)
     if not isinstance(data, (list, dict)) or not data:
         raise InputError(f"{path} must hold a non-empty list of [x, y, z] or an object of name -> [x, y, z]")
     return _directions(data)
