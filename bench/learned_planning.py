@@ -129,7 +129,7 @@ def run_case(job: dict) -> dict:
     """Plan one case with every source; the record of :func:`main`'s rows."""
     from glare import extract_relations
     from glare.learning import extract_learned_relations
-    from glare.learning.data import load_corpus_item
+    from glare.learning.dataset import load_corpus_item
     from glare.model import RelationalModel
     from glare.relations import compare
 

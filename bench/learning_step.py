@@ -25,7 +25,7 @@ from _provenance import git_commit as _git_commit, cpu as _cpu
 
 def _example_batch(config, batch_size: int, seed: int):
     from glare import examples
-    from glare.learning.data import sample_pair
+    from glare.learning.pairs import sample_pair
 
     assembly, truth = examples.load("bolted_plate"), examples.truth("bolted_plate")
     pairs_names = sorted({tuple(r.parts) for r in truth.relations})
@@ -62,7 +62,8 @@ def main(argv=None) -> int:
 
     import torch
 
-    from glare.learning.data import PairDataset, SampleConfig
+    from glare.learning.dataset import PairDataset
+    from glare.learning.sampling import SampleConfig
     from glare.learning.train import RelationSegmenter
 
     torch.manual_seed(args.seed)

@@ -6,10 +6,11 @@ import pytest
 pytest.importorskip("torch")
 
 from glare.errors import InputError, MissingPathError
-from glare.learning.data import (
-    PairDataset, SampleConfig, augmentation_offsets, ball_query, build_dataset, farthest_point_sample,
-    relation_labels, sample_pair, sample_part,
-)
+from glare.learning.dataset import PairDataset, build_dataset
+from glare.learning.labels import relation_labels
+from glare.learning.ops import ball_query, farthest_point_sample
+from glare.learning.pairs import augmentation_offsets, sample_pair
+from glare.learning.sampling import SampleConfig, sample_part
 from glare.tolerances import tolerance
 
 CONFIG = SampleConfig(n_points=512, n_centres=(128, 32, 8), k=(16, 16, 8))
@@ -147,7 +148,6 @@ class TestDataset:
 def test_a_relation_with_faces_but_no_region_labels_its_faces_near_the_plane():
     import numpy as np
 
-    from glare.learning.data import relation_labels
     from glare.model import Relation
 
     points = np.array([[0, 0, 0.0], [0, 0, 0.01], [0, 0, 5.0], [1, 0, 0.0]])

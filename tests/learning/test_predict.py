@@ -6,7 +6,8 @@ import pytest
 pytest.importorskip("torch")
 
 from glare import examples
-from glare.learning.data import SampleConfig, sample_pair
+from glare.learning.pairs import sample_pair
+from glare.learning.sampling import SampleConfig
 from glare.learning.predict import extract_learned_relations, relations_from_labels
 from glare.learning.train import RelationSegmenter
 from glare.relations.metrics import compare

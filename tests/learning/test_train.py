@@ -6,7 +6,8 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from glare.errors import CheckpointError, InputError
-from glare.learning.data import SampleConfig, sample_pair
+from glare.learning.pairs import sample_pair
+from glare.learning.sampling import SampleConfig
 from glare.learning.train import NotFittedError, RelationSegmenter
 
 CONFIG = SampleConfig(n_points=256, n_centres=(64, 16, 4), k=(16, 8, 4))
@@ -115,7 +116,7 @@ def test_exported_checkpoint_predicts_like_the_best_weights(tmp_path, pin_in_pla
 
 
 def test_fit_checkpoint_and_resume(tmp_path, pin_in_plate, stacked_boxes):
-    from glare.learning.data import PairDataset, build_dataset
+    from glare.learning.dataset import PairDataset, build_dataset
 
     build_dataset([pin_in_plate, stacked_boxes], tmp_path / "d", config=CONFIG, fractions=(1.0, 0.0, 0.0),
                   augment=False, negatives=0)

@@ -47,7 +47,8 @@ def _add_dataset(sub) -> None:
 
 
 def _cmd_dataset(args) -> int:
-    from ..learning.data import SampleConfig, build_dataset
+    from ..learning.dataset import build_dataset
+    from ..learning.sampling import SampleConfig
 
     with _progress() as bar:
         task = bar.add_task("sampling pairs", total=None, info="")
@@ -102,7 +103,7 @@ def _add_train(sub) -> None:
 
 def _cmd_train(args) -> int:
     from ..errors import InputError
-    from ..learning.data import PairDataset
+    from ..learning.dataset import PairDataset
     from ..learning.train import RelationSegmenter
 
     try:
@@ -170,7 +171,8 @@ def _add_evaluate(sub) -> None:
 
 def _cmd_evaluate(args) -> int:
     from ..errors import InputError
-    from ..learning.data import CLASSES, PairDataset, corpus_folders
+    from ..learning.dataset import PairDataset, corpus_folders
+    from ..learning.labels import CLASSES
     from ..learning.predict import DEFAULT_MODEL, evaluate_relations
     from ..learning.train import RelationSegmenter
 

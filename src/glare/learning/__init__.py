@@ -6,8 +6,16 @@ core (relations, planning, CLI start-up) never pays for torch.
 
 Modules
 -------
-data
-    Pairwise point samples with relation-volume labels, ISO 2768 augmentation, shards.
+sampling
+    Points on part surfaces (area-uniform plus sharp edges) and :class:`SampleConfig`.
+labels
+    Point labels from the thickened contact regions of true relations.
+ops
+    PointNet++ farthest point sampling and ball query, precomputed in numpy.
+pairs
+    Sampled part pairs (the network input), ISO 2768 augmentation, candidate pairs.
+dataset
+    Corpus I/O, the shard writer and :class:`PairDataset`, the on-disk reader.
 model
     Pure-PyTorch PointNet++ SSG segmentation on precomputed sampling/grouping indices.
 train
@@ -28,8 +36,10 @@ if _util.find_spec("torch") is None:
         "glare.learning needs torch: pip install 'glare-planner[learn]' (it pins torch==2.13.0, a CPU build)"
     )
 
-from .data import CLASSES, PairDataset, SampleConfig, build_dataset  # noqa: E402
+from .dataset import PairDataset, build_dataset  # noqa: E402
+from .labels import CLASSES  # noqa: E402
 from .predict import extract_learned_relations, relations_from_labels  # noqa: E402
+from .sampling import SampleConfig  # noqa: E402
 from .train import RelationSegmenter  # noqa: E402
 
 __all__ = [

@@ -4,7 +4,7 @@ Qi et al. 2017, single-scale grouping: set-abstraction levels (sample centres, g
 ball around each, shared MLP, max-pool) then feature propagation back to every point
 (inverse-distance interpolation from the 3 nearest coarse points, skip links, MLP).
 Farthest point sampling and ball query, the slow parts on a CPU, come precomputed with
-each sample (:func:`glare.learning.data.precompute_indices`); only the cheap 3-NN
+each sample (:func:`glare.learning.ops.precompute_indices`); only the cheap 3-NN
 interpolation runs here. No custom CUDA ops, so ``device="cuda"`` works where a GPU
 exists and nothing needs one.
 """

@@ -34,7 +34,7 @@ from scipy.spatial import cKDTree
 from ..model.assembly import Assembly, Part, SurfaceType
 from ..model.relation import Region, Relation, RelationalModel, RelationSource, RelationType
 from ..tolerances import TOLERANCES, Tolerances, tolerance
-from .data import Pair, candidate_pairs, sample_pair
+from .pairs import Pair, candidate_pairs, sample_pair
 
 __all__ = ["DEFAULT_MODEL", "relations_from_labels", "extract_learned_relations", "evaluate_relations", "facet_ids"]
 
@@ -464,7 +464,7 @@ def evaluate_relations(segmenter, corpus, assemblies: Sequence[str], *, max_dist
         per-assembly counts.
     """
     from ..relations.metrics import compare
-    from .data import load_corpus_item
+    from .dataset import load_corpus_item
 
     totals: dict[str, dict] = {}
     per_assembly = {}

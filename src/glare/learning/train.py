@@ -24,7 +24,10 @@ import torch
 from torch import nn
 
 from ..errors import CheckpointError, InputError
-from .data import CLASSES, TOLERANCE_GROUPS, Pair, PairDataset, SampleConfig
+from .dataset import TOLERANCE_GROUPS, PairDataset
+from .labels import CLASSES
+from .pairs import Pair
+from .sampling import SampleConfig
 from .metrics import grouped_point_metrics
 from .model import PointNet2Seg
 
