@@ -13,7 +13,7 @@ import trimesh
 
 from glare.model import Assembly, Part, RelationalModel
 from glare.planning import plan
-from glare.planning.collision import CollisionWorld
+from glare.geometry.sweep import CollisionWorld
 
 
 def _part(name, mesh):

@@ -11,7 +11,8 @@ import trimesh
 
 from glare.model import Assembly, Part, Relation, RelationalModel, RelationType
 from glare.planning import plan
-from glare.planning.collision import CollisionWorld, chord_error
+from glare.geometry.sampling import chord_error
+from glare.geometry.sweep import CollisionWorld
 
 RADIUS = 13.0
 

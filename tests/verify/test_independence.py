@@ -59,5 +59,5 @@ def test_every_import_in_verify_is_model_io_errors_tolerances_or_verify_itself()
 
 def test_the_scan_sees_relative_imports():
     # The resolver above must not let `from ..planning import x` through unnoticed.
-    source = "from ..planning.collision import frame\nfrom . import rays\nimport glare.geometry\n"
-    assert _glare_imports(source) == {"glare.planning.collision", "glare.verify", "glare.geometry"}
+    source = "from ..planning.space import relative_space\nfrom . import rays\nimport glare.geometry\n"
+    assert _glare_imports(source) == {"glare.planning.space", "glare.verify", "glare.geometry"}

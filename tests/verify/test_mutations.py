@@ -1,6 +1,6 @@
 """Break the planner's collision kernel; the checker, which shares none of it, must notice.
 
-Each mutant patches ``glare.planning.collision.CollisionWorld.sweep``: one reports every sweep
+Each mutant patches ``glare.geometry.sweep.CollisionWorld.sweep``: one reports every sweep
 free, the others judge a direction other than the one the planner then writes into the plan
 (a sign slip, a 90° turn). Planning the built-in examples with a mutant gives plans that move
 parts through others; ``glare.verify.validate`` must reject every one. The same examples
@@ -13,7 +13,7 @@ import pytest
 import glare
 from glare import examples
 from glare.model import RelationalModel
-from glare.planning import collision
+from glare.geometry import sweep as collision
 from glare.verify import validate
 
 ORIGINAL = collision.CollisionWorld.sweep

@@ -8,7 +8,7 @@ connected subgraphs of the relation graph (algorithm 2's queue: each subgraph is
 problem, in queue order), and tries every part of every subgraph, cheapest connection cost
 first (``free < agpp < fits < rot < lin < fix``). Each try is algorithm 3: the relative space
 W_r (:mod:`.space`), visibility ray casting and clustering (:mod:`.visibility`), then
-collision-checked removal (:mod:`.collision`) of the ranked candidates; the first free one is
+collision-checked removal (:mod:`glare.geometry.sweep`) of the ranked candidates; the first free one is
 d_a. Every part removed in a round was checked against the state at the start of that round,
 so the parts of one level can leave in any order. Then the removed parts and their relations
 are deleted from the graph, the neighbours' spaces and sdof are recomputed, and the next
@@ -45,13 +45,15 @@ import numpy as np
 
 from ..errors import InputError, UnknownPartError
 from ..geometry.overlap import deep_overlaps
+from ..geometry.rays import RayScene
+from ..geometry.sampling import surface_samples
+from ..geometry.sweep import CollisionWorld
 from ..model.assembly import Assembly
 from ..model.plan import Plan, Primitive, PrimitiveType, SDof, Step, Timings, Unremoved, direction_label
 from ..model.relation import Relation, RelationalModel, RelationType
 from ..tolerances import TOLERANCES, Tolerances, mm_per_unit
-from .collision import CollisionWorld
 from .space import RelativeSpace, relative_space
-from .visibility import RayScene, cast_escape_rays, cluster_directions, surface_samples
+from .visibility import cast_escape_rays, cluster_directions
 
 __all__ = ["plan", "iso_coarse_pitch", "ISO_COARSE_PITCH"]
 

@@ -24,92 +24,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import trimesh
-from embreex import rtcore_scene
-from embreex.mesh_construction import TriangleMesh
 
-from ..model.assembly import Assembly
+from ..geometry.rays import RayScene
 
-__all__ = ["RayScene", "Visibility", "surface_samples", "cast_escape_rays", "cluster_directions"]
-
-
-def surface_samples(mesh: trimesh.Trimesh, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Area-weighted surface points of `mesh` and their face normals.
-
-    Returns
-    -------
-    points : (n, 3) float
-    normals : (n, 3) float
-        Unit outward normals (as wound in the mesh).
-    """
-    points, tri = trimesh.sample.sample_surface(mesh, n, seed=seed)
-    return np.asarray(points, dtype=np.float64), np.asarray(mesh.face_normals[tri], dtype=np.float64)
-
-
-class RayScene:
-    """One embree scene holding a set of parts, one geometry per part.
-
-    Parameters
-    ----------
-    assembly : Assembly
-    names : iterable of str
-        Parts to include (the parts still in place).
-    """
-
-    def __init__(self, assembly: Assembly, names) -> None:
-        self.names = [n for n in assembly.names if n in set(names)]
-        self.offset = assembly.bounds[0]
-        self.scene = rtcore_scene.EmbreeScene()
-        normals = []
-        starts = [0]
-        for name in self.names:
-            mesh = assembly.part(name).mesh
-            TriangleMesh(scene=self.scene, vertices=(mesh.vertices - self.offset).astype(np.float32),
-                         indices=np.asarray(mesh.faces, dtype=np.int32))
-            normals.append(np.asarray(mesh.face_normals, dtype=np.float64))
-            starts.append(starts[-1] + len(mesh.faces))
-        self.face_normals = np.vstack(normals) if normals else np.zeros((0, 3))
-        self.starts = np.asarray(starts[:-1], dtype=np.int64)
-        self.index = {name: i for i, name in enumerate(self.names)}
-
-    def occluders(self, origins: np.ndarray, directions: np.ndarray, own: str, max_layers: int = 12) -> np.ndarray:
-        """For each ray, the index (into ``names``) of the first part it enters, or -1.
-
-        Parameters
-        ----------
-        origins, directions : (n, 3) float
-            World frame; directions unit.
-        own : str
-            The part the rays start from; its hits are stepped over.
-
-        Returns
-        -------
-        (n,) int
-        """
-        n = len(origins)
-        result = np.full(n, -1, dtype=np.int64)
-        if n == 0:  # no sample faces any candidate direction (a flat or degenerate part)
-            return result
-        own_index = self.index.get(own, -2)
-        pos = np.asarray(origins, dtype=np.float64) - self.offset
-        dirs = np.ascontiguousarray(directions, dtype=np.float32)
-        live = np.arange(n)
-        step = 1e-6 * float(np.ptp(pos, axis=0).max() + 1.0)
-        for _ in range(max_layers):
-            if len(live) == 0:
-                break
-            hit = self.scene.run(pos[live].astype(np.float32), dirs[live], output=1)
-            geom = hit["geomID"].astype(np.int64)
-            ok = geom >= 0
-            front = np.zeros(len(live), dtype=bool)
-            tri = self.starts[geom[ok]] + hit["primID"][ok]
-            front[ok] = np.einsum("ij,ij->i", self.face_normals[tri], directions[live[ok]]) < 0.0
-            blocked = ok & (geom != own_index) & front
-            result[live[blocked]] = geom[blocked]
-            again = ok & ~blocked
-            pos[live[again]] += directions[live[again]] * (hit["tfar"][again, None] + step)
-            live = live[again]
-        return result
+__all__ = ["Visibility", "cast_escape_rays", "cluster_directions"]
 
 
 @dataclass(frozen=True, slots=True)

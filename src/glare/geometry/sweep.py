@@ -1,4 +1,4 @@
-"""Collision-checked removal: translation sweeps with coal BVHs (the planner's judge).
+"""Collision-checked translation: sweeps with coal BVHs (the planner's judge).
 
 Each part gets one coal ``BVHModelOBBRSS``, built once and moved with transforms. Its mesh is
 shrunk (every face plane moved inward, see :func:`inset_vertices`) by half of ``tolerances.contact + interference``, so two parts
@@ -48,13 +48,17 @@ import manifold3d
 import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull, QhullError
-from embreex import rtcore_scene
-from embreex.mesh_construction import TriangleMesh
 
 from ..model.assembly import Assembly
 from ..tolerances import TOLERANCES, Tolerances, mm_per_unit
+from .frames import box_in_frame, frame, shadow_overlap
+from .rays import entering_hits, mesh_scene
+from .sampling import chord_error, inset_samples, inset_vertices
 
-__all__ = ["Sweep", "CollisionWorld", "frame", "shadow_overlap", "inset_vertices", "entering_hits", "chord_error"]
+__all__ = ["Sweep", "CollisionWorld"]
+
+#: Most positions along a sweep at which a deeply overlapping pair's volumes are compared.
+_DEEP_SAMPLES = 200
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,20 +78,6 @@ class Sweep:
     free: bool
     blockers: tuple[str, ...]
     distance: float
-
-
-def frame(direction: np.ndarray) -> np.ndarray:
-    """(3, 3) orthonormal rows ``u, v, d``: two axes across `direction` and `direction` itself."""
-    d = np.asarray(direction, dtype=np.float64)
-    helper = np.eye(3)[int(np.argmin(np.abs(d)))]
-    u = np.cross(d, helper)
-    u /= np.linalg.norm(u)
-    return np.array([u, np.cross(d, u), d])
-
-
-def shadow_overlap(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
-    """Whether two ``(2, 3)`` [min, max] boxes in a direction frame overlap across it (u, v)."""
-    return bool(np.all(a[0, :2] < b[1, :2] - gap) and np.all(b[0, :2] < a[1, :2] - gap))
 
 
 @dataclass
@@ -112,85 +102,8 @@ class _Body:
     def scene(self):
         """Embree scene of this part alone (built on first use), in float32 around its AABB."""
         if self._scene is None:
-            scene = rtcore_scene.EmbreeScene()
-            TriangleMesh(scene=scene, vertices=(self.mesh.vertices - self.lo).astype(np.float32),
-                         indices=self.mesh.faces.astype(np.int32))
-            self._scene = scene
+            self._scene = mesh_scene(self.mesh.vertices, self.mesh.faces, self.lo)
         return self._scene
-
-
-def inset_vertices(mesh: trimesh.Trimesh, distance: float) -> np.ndarray:
-    """Vertices moved so that every incident face plane moves `distance` into the part.
-
-    Area-weighted vertex normals do not do that: at a box corner whose normal is dominated by
-    one big face, the other faces would not move at all, and a touching neighbour would still
-    touch. Per vertex we solve ``n_f · δ = −distance`` for all incident face normals in the
-    least-squares sense (exact when the faces meet in a corner), ignoring directions the
-    normals barely constrain (curved surfaces), and cap ``|δ|`` at 4 × `distance`.
-
-    Parameters
-    ----------
-    mesh : trimesh.Trimesh
-        Merged vertices, outward normals.
-    distance : float
-        Inset in units; negative grows the part.
-
-    Returns
-    -------
-    (n, 3) float
-    """
-    normals = np.asarray(mesh.face_normals, dtype=np.float64)
-    faces = np.asarray(mesh.faces).reshape(-1)
-    n = len(mesh.vertices)
-    corner = np.repeat(normals, 3, axis=0)  # one row per triangle corner, aligned with `faces`
-    outer = (corner[:, :, None] * corner[:, None, :]).reshape(-1, 9)
-    m = np.column_stack([np.bincount(faces, outer[:, k], n) for k in range(9)]).reshape(n, 3, 3)
-    b = np.column_stack([np.bincount(faces, corner[:, k], n) for k in range(3)])
-    w, v = np.linalg.eigh(m)
-    keep = w > 1e-2 * np.maximum(w[:, -1:], 1e-300)
-    inv_w = np.where(keep, 1.0 / np.where(keep, w, 1.0), 0.0)
-    coeff = np.einsum("nji,nj->ni", v, b) * inv_w
-    delta = -distance * np.einsum("nij,nj->ni", v, coeff)
-    length = np.linalg.norm(delta, axis=1)
-    cap = 4.0 * abs(distance)
-    delta *= np.minimum(1.0, cap / np.maximum(length, 1e-300))[:, None]
-    return np.asarray(mesh.vertices).view(np.ndarray) + delta
-
-
-#: Dihedral angle (rad) between neighbouring facets below which their edge is taken for
-#: tessellation of a smooth surface rather than a modelled edge: 40° admits cylinders of 9
-#: or more segments, and keeps the 90° edges of prisms out.
-_SMOOTH_ANGLE = np.radians(40.0)
-
-
-def chord_error(mesh: trimesh.Trimesh) -> float:
-    """Largest chord error (sagitta) of a mesh's facets against the smooth surface they sample.
-
-    A facet of width ``w`` across an edge whose neighbours turn by ``θ`` samples an arc of
-    angle ``θ`` whose sagitta is ``w/2 · tan(θ/4)`` (exact for a regular polygon). Edges that
-    turn by more than 40° are modelled edges, not tessellation; flat neighbours give 0.
-
-    Parameters
-    ----------
-    mesh : trimesh.Trimesh
-        Merged vertices (shared edges), any units.
-
-    Returns
-    -------
-    float
-        In the mesh's units; 0.0 for a mesh of flat faces.
-    """
-    angles = np.asarray(mesh.face_adjacency_angles)
-    smooth = (angles > 1e-6) & (angles < _SMOOTH_ANGLE)
-    if not smooth.any():
-        return 0.0
-    pairs = np.asarray(mesh.face_adjacency)[smooth]
-    edges = np.asarray(mesh.face_adjacency_edges)[smooth]
-    vertices = np.asarray(mesh.vertices)
-    length = np.linalg.norm(vertices[edges[:, 0]] - vertices[edges[:, 1]], axis=1)
-    # Facet width across the edge: the triangle's height over it (the narrower neighbour).
-    width = (2.0 * np.asarray(mesh.area_faces)[pairs] / np.maximum(length, 1e-300)[:, None]).min(axis=1)
-    return float(np.max(0.5 * width * np.tan(angles[smooth] / 4.0)))
 
 
 def _bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
@@ -237,9 +150,7 @@ class CollisionWorld:
         for part in assembly.parts:
             mesh = trimesh.Trimesh(part.vertices, part.triangles, process=True, validate=False)
             shrunk = inset_vertices(mesh, self.shrink)
-            points, tri = trimesh.sample.sample_surface(mesh, n_samples, seed=int(rng.integers(2**31)))
-            inside = 2.0 * self.shrink
-            samples = np.vstack([inset_vertices(mesh, inside), points - mesh.face_normals[tri] * inside])
+            samples = inset_samples(mesh, n_samples, 2.0 * self.shrink, int(rng.integers(2**31)))
             try:
                 hull = mesh.vertices[ConvexHull(mesh.vertices).vertices]
             except QhullError:  # flat or degenerate parts: all vertices bound as well
@@ -403,8 +314,7 @@ class CollisionWorld:
     # -- geometry in a direction frame --------------------------------------------------------
     def box_in(self, name: str, axes: np.ndarray) -> np.ndarray:
         """(2, 3) min/max of part `name` in the frame `axes` (rows u, v, d)."""
-        projected = self.bodies[name].hull @ axes.T
-        return np.array([projected.min(axis=0), projected.max(axis=0)])
+        return box_in_frame(self.bodies[name].hull, axes)
 
     def clear_distance(self, part: str, direction, obstacles) -> float:
         """Travel along `direction` until `part` is past every obstacle whose shadow it overlaps."""
@@ -538,7 +448,7 @@ class CollisionWorld:
         origins = body.samples if origins is None else origins
         # Only samples whose line along d can meet the other's box matter.
         axes = frame(d)
-        box = np.array([(target.hull @ axes.T).min(axis=0), (target.hull @ axes.T).max(axis=0)])
+        box = box_in_frame(target.hull, axes)
         projected = origins @ axes.T
         keep = np.all((projected[:, :2] >= box[0, :2]) & (projected[:, :2] <= box[1, :2]), axis=1)
         keep &= projected[:, 2] <= box[1, 2]
@@ -547,68 +457,3 @@ class CollisionWorld:
             return False
         skip = 1e-7 * self.scale
         return bool(entering_hits(target.scene, target.lo, target.mesh.face_normals, origins, d, end, skip).any())
-
-
-#: Most positions along a sweep at which a deeply overlapping pair's volumes are compared.
-_DEEP_SAMPLES = 200
-
-#: |cos| between a ray and a face normal below which the ray grazes the face.
-_GRAZING = 1e-6
-
-
-def entering_hits(scene, offset: np.ndarray, face_normals: np.ndarray, origins: np.ndarray, direction: np.ndarray,
-                  end: float, skip: float, max_layers: int = 16, exempt=None) -> np.ndarray:
-    """Which rays enter the scene's mesh (hit a front face) at a distance in ``(skip, end]``.
-
-    Parameters
-    ----------
-    scene : embreex EmbreeScene
-        One mesh, stored relative to `offset`.
-    offset : (3,) float
-    face_normals : (f, 3) float
-        Outward unit normals of the scene's triangles.
-    origins : (n, 3) float
-    direction : (3,) float
-        Unit, shared by all rays.
-    end, skip : float
-        Hits nearer than `skip` (numerical zero) or beyond `end` (may be ``inf``) are ignored.
-    exempt : callable or None
-        ``exempt(points (m, 3) world) -> (m,) bool``: entry points that do not count (they lie
-        where the two parts already overlapped at rest).
-
-    Returns
-    -------
-    (n,) bool
-    """
-    origins = np.asarray(origins, dtype=np.float64) - offset
-    n = len(origins)
-    entered = np.zeros(n, dtype=bool)
-    live = np.arange(n)
-    travelled = np.zeros(n)
-    dirs = np.broadcast_to(direction.astype(np.float32), (n, 3))
-    step = max(1e-3 * skip, 1e-9)
-    for _ in range(max_layers):
-        if len(live) == 0:
-            break
-        hit = scene.run(origins[live].astype(np.float32), np.ascontiguousarray(dirs[: len(live)]), output=1)
-        prim = hit["primID"].astype(np.int64)
-        missed = hit["geomID"] < 0
-        t = travelled[live] + np.where(missed, np.inf, hit["tfar"])
-        in_range = ~missed & (t <= end)
-        front = np.zeros(len(live), dtype=bool)
-        # A face the ray runs along (normal at right angles, up to rounding) is grazed, not
-        # entered: long slivers on a shaft parallel to the sweep gave such hits.
-        front[in_range] = face_normals[prim[in_range]] @ direction < -_GRAZING
-        counted = in_range & front & (t > skip)
-        if exempt is not None and counted.any():
-            where = np.flatnonzero(counted)
-            points = origins[live[where]] + offset + direction * hit["tfar"][where, None]
-            counted[where[exempt(points)]] = False
-        entered[live[counted]] = True
-        # Continue past back faces and past hits too close to count (the sample's own surface).
-        again = in_range & ~counted
-        advance = np.where(again, hit["tfar"] + step, 0.0)
-        origins[live[again]] += direction * advance[again, None]
-        travelled[live[again]] += advance[again]
-        live = live[again]
-    return entered

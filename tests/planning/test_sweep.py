@@ -1,9 +1,10 @@
-"""Translation sweeps of the planner: contact tolerance, thin bars, overlapping pairs."""
+"""Translation sweeps of the kernel (glare.geometry.sweep) the planner judges with: contact tolerance, thin bars, overlapping pairs."""
 
 import numpy as np
 
 from glare import examples
-from glare.planning.collision import CollisionWorld, inset_vertices
+from glare.geometry.sampling import inset_vertices
+from glare.geometry.sweep import CollisionWorld
 
 import trimesh
 
@@ -54,7 +55,7 @@ def test_a_ray_along_a_face_grazes_it_and_does_not_enter():
     from embreex import rtcore_scene
     from embreex.mesh_construction import TriangleMesh
 
-    from glare.planning.collision import entering_hits
+    from glare.geometry.rays import entering_hits
 
     vertices = np.array([[0, -1, -1], [0, 1, -1], [0, 0, 1]], dtype=np.float32)
     scene = rtcore_scene.EmbreeScene()
