@@ -7,7 +7,7 @@ where the optimum is known, how far the heuristic alone is from it.
 
 Plans: the built-in examples planned with their true relations (needs ``glare.planning``),
 optional assemblies from ``--shared DIR`` (planned with extracted relations), and random
-precedence instances (:func:`glare.optimize.instances.random_plan`) of 10, 20, 50 and 200
+precedence instances (:func:`glare.optimization.instances.random_plan`) of 10, 20, 50 and 200
 steps at three precedence densities, with explicit seeds.
 
     .venv/bin/python bench/optimize.py [--seeds 3] [--sizes 10 20 50 200] [--json out.json]
@@ -29,8 +29,8 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from glare.optimize import build_instance, order_cost, solve, with_clearance
-from glare.optimize.instances import random_plan
+from glare.optimization import build_instance, order_cost, solve, with_clearance
+from glare.optimization.instances import random_plan
 from _provenance import markdown_table, provenance, shared_note, write_results
 
 DENSITIES = (0.0, 0.05, 0.2)
@@ -63,12 +63,8 @@ def _row(name: str, plan, assembly=None) -> dict:
 
 
 def _example_rows(console: Console) -> list[dict]:
-    try:
-        from glare import examples
-        from glare import plan
-    except ImportError as exc:
-        console.print(f"[yellow]skipping the built-in examples: {exc}[/]")
-        return []
+    from glare import examples, plan
+
     rows = []
     for name in examples.names():
         assembly = examples.load(name)

@@ -6,42 +6,56 @@
 >>> plan = glare.plan(assembly, relations)               # doctest: +SKIP
 >>> glare.validate(assembly, plan).valid                 # doctest: +SKIP
 True
+>>> glare.run("example:bolted_plate").report.valid       # doctest: +SKIP
+True
+
+Every public name is imported on first use (module ``__getattr__``), so ``import glare``
+and ``glare --help`` do not pay for OpenCascade, trimesh or torch.
 """
 
+import importlib as _importlib
 import logging as _logging
-
-from . import errors, examples
-from .errors import GlareError, InputError
-from .io import load_assembly, read_plan, read_relations, write_plan, write_relations
-from .tolerances import TOLERANCES, Tolerances, tolerance
-
-# Eager, unlike the stages below: the subpackage glare.optimize has the function's name, and
-# importing the subpackage first would bind the module where users expect the function.
-from .optimize import optimize  # noqa: E402
 
 _logging.getLogger("glare").addHandler(_logging.NullHandler())
 
 __version__ = "0.1.0"
 
-# Stage entry points are imported on first use, so `import glare` stays light and the
-# core never imports torch.
+#: Public name -> the module that defines it. A name equal to a submodule (``errors``,
+#: ``examples``) is that module.
 _LAZY = {
+    "errors": "glare.errors",
+    "examples": "glare.examples",
+    "GlareError": "glare.errors",
+    "InputError": "glare.errors",
+    "load_assembly": "glare.io",
+    "read_plan": "glare.io",
+    "read_relations": "glare.io",
+    "write_plan": "glare.io",
+    "write_relations": "glare.io",
+    "TOLERANCES": "glare.tolerances",
+    "Tolerances": "glare.tolerances",
+    "tolerance": "glare.tolerances",
     "extract_relations": "glare.relations",
     "plan": "glare.planning",
+    "optimize": "glare.optimization",
     "validate": "glare.verify",
+    "run": "glare.pipeline",
+    "Result": "glare.pipeline",
 }
+
+__all__ = list(_LAZY)
 
 
 def __getattr__(name):
-    if name in _LAZY:
-        import importlib
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'glare' has no attribute {name!r}")
+    loaded = _importlib.import_module(module)
+    value = loaded if module == f"glare.{name}" else getattr(loaded, name)
+    # Bound once, so later lookups skip __getattr__.
+    globals()[name] = value
+    return value
 
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'glare' has no attribute {name!r}")
 
-__all__ = [
-    "errors", "examples", "GlareError", "InputError",
-    "load_assembly", "read_plan", "read_relations", "write_plan", "write_relations",
-    "TOLERANCES", "Tolerances", "tolerance",
-    "extract_relations", "plan", "validate", "optimize",
-]
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -174,7 +174,7 @@ def _add_demo(sub) -> None:
 
 def _cmd_demo(args) -> int:
     from ..io.plan_json import write_plan
-    from ..optimize import optimize
+    from ..optimization import optimize
     from ..planning import plan
     from ..verify import validate
     from ..relations import extract_relations

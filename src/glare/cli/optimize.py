@@ -22,7 +22,7 @@ def add_robot_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--robot`` and ``--method`` to a command that optimises a plan."""
     parser.add_argument("--robot", type=Path, default=None, metavar="ROBOT.toml",
                         help="robot cost model (tools, speeds, tool-change time, put-down place); "
-                             "default: the shipped glare/optimize/robot.toml")
+                             "default: the shipped glare/optimization/robot.toml")
     parser.add_argument("--method", choices=("auto", "exact", "heuristic", "nn"), default="auto",
                         help="auto: exact when it can be proven quickly, else heuristic (default); exact: prove "
                              "the optimum (DP or integer program); heuristic: nearest neighbour + or-opt/2-opt; "
@@ -31,7 +31,7 @@ def add_robot_arguments(parser: argparse.ArgumentParser) -> None:
 
 def optimize_for_args(plan: Plan, args: argparse.Namespace, assembly=None) -> tuple[Cost, Plan]:
     """(cost of the plan's own order, optimised plan) for the ``--robot``/``--method`` in `args`."""
-    from ..optimize import load_robot, optimize, sequence_cost
+    from ..optimization import load_robot, optimize, sequence_cost
 
     robot = None if args.robot is None else load_robot(args.robot)
     before = sequence_cost(plan, None, assembly, robot=robot)

@@ -96,7 +96,7 @@ class BenchOptions:
         shipped segmenter (the paper's table 2: no human), or with none (the planner
         extracts its own, or needs none).
     optimize : bool
-        Order the plan with :func:`glare.optimize.optimize` when it is installed.
+        Order the plan with :func:`glare.optimize`.
     pictures : bool
         Render an exploded-view thumbnail per assembly.
     blocking : bool
@@ -365,24 +365,21 @@ def run_case(case: Case, options: BenchOptions = BenchOptions()) -> dict:
         for key in ("raycast_s", "directions_s", "collision_s", "symbolic_s"):
             stages[key] = float(getattr(plan.timings, key))
         if options.optimize and plan.steps:
-            try:
-                from ..optimize import optimize
-            except ImportError:
-                optimize = None
-            if optimize is not None:
-                # The nearest-neighbour baseline too, for the paper's t_imp and t_deg (table 3).
-                t = time.perf_counter()
-                baseline = optimize(plan, assembly, method="nn")
-                nn_s = time.perf_counter() - t
-                t = time.perf_counter()
-                plan = optimize(plan, assembly)
-                stages["optimize_s"] = time.perf_counter() - t
-                record["optimizer"] = {
-                    "nn_cost_s": baseline.cost.total_s, "nn_s": nn_s, "cost_s": plan.cost.total_s,
-                    "method": plan.cost.method, "optimize_s": stages["optimize_s"],
-                    "improvement": 1.0 - plan.cost.total_s / baseline.cost.total_s if baseline.cost.total_s else 0.0,
-                    "slowdown": stages["optimize_s"] / nn_s if nn_s > 0 else None,
-                }
+            from ..optimization import optimize
+
+            # The nearest-neighbour baseline too, for the paper's t_imp and t_deg (table 3).
+            t = time.perf_counter()
+            baseline = optimize(plan, assembly, method="nn")
+            nn_s = time.perf_counter() - t
+            t = time.perf_counter()
+            plan = optimize(plan, assembly)
+            stages["optimize_s"] = time.perf_counter() - t
+            record["optimizer"] = {
+                "nn_cost_s": baseline.cost.total_s, "nn_s": nn_s, "cost_s": plan.cost.total_s,
+                "method": plan.cost.method, "optimize_s": stages["optimize_s"],
+                "improvement": 1.0 - plan.cost.total_s / baseline.cost.total_s if baseline.cost.total_s else 0.0,
+                "slowdown": stages["optimize_s"] / nn_s if nn_s > 0 else None,
+            }
         t = time.perf_counter()
         report = validator(assembly, plan)
         stages["validate_s"] = time.perf_counter() - t

@@ -7,11 +7,11 @@ import pytest
 
 from glare.errors import InputError
 from glare.model import Plan, Step
-from glare.optimize import build_instance, default_robot, order_cost, robot_from_dict, sequence_cost
+from glare.optimization import build_instance, default_robot, order_cost, robot_from_dict, sequence_cost
 
 
 def _robot(**changes):
-    data = tomllib.loads(resources.files("glare.optimize").joinpath("robot.toml").read_text())
+    data = tomllib.loads(resources.files("glare.optimization").joinpath("robot.toml").read_text())
     data.update(changes)
     return robot_from_dict(data, "test")
 

@@ -15,7 +15,7 @@ the known one, or nothing beats the known one.
 
 The bound prunes well when tool changes dominate, and little when all steps need one tool
 and transfers are alike; then a state count of about 2^n * n remains, and
-:mod:`.ilp` is the faster proof (see :func:`glare.optimize.solve`).
+:mod:`.ilp` is the faster proof (see :func:`glare.optimization.solve`).
 """
 
 from __future__ import annotations

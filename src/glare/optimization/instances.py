@@ -71,5 +71,5 @@ def random_plan(n_steps: int, *, seed: int = 0, edge_probability: float = 0.1, s
             tool=tool, primitives=primitives, after=tuple(names[a] for a in np.flatnonzero(edges[:, i])),
             position=positions[i],
         ))
-    return Plan(f"random-{n_steps}-{seed}", "glare.optimize.instances.random_plan", tuple(names), True,
+    return Plan(f"random-{n_steps}-{seed}", "glare.optimization.instances.random_plan", tuple(names), True,
                 steps=tuple(steps), seed=seed)

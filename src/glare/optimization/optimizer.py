@@ -144,12 +144,12 @@ def optimize(plan: Plan, assembly: Assembly | None = None, *, robot: Robot | Non
     plan : Plan
     assembly : Assembly, optional
         Grasp points are its part centroids, and every step's travel becomes the distance
-        that clears the whole assembly (:func:`~glare.optimize.with_clearance`), which is
+        that clears the whole assembly (:func:`~glare.optimization.with_clearance`), which is
         valid in any order. Without it, ``Step.position`` and the planned distances are
         used, and the planned distances may fall short once parts the planner had removed
         stay in place longer (a warning is logged).
     robot : Robot, optional
-        Cost model; defaults to the shipped ``robot.toml`` (:func:`~glare.optimize.default_robot`).
+        Cost model; defaults to the shipped ``robot.toml`` (:func:`~glare.optimization.default_robot`).
     method : {"auto", "exact", "heuristic", "nn"}
 
     Returns
@@ -168,7 +168,7 @@ def optimize(plan: Plan, assembly: Assembly | None = None, *, robot: Robot | Non
 
     See also
     --------
-    glare.optimize.sequence_cost : cost of a given order.
+    glare.optimization.sequence_cost : cost of a given order.
 
     Examples
     --------

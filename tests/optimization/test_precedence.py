@@ -3,8 +3,8 @@ import logging
 import numpy as np
 
 from glare.model import Step
-from glare.optimize import precedence_matrix, respects
-from glare.optimize.precedence import AFTER, LEVELS, transitive_closure
+from glare.optimization import precedence_matrix, respects
+from glare.optimization.precedence import AFTER, LEVELS, transitive_closure
 
 
 def _step(i, part, level=0, subgraph=0, after=()):
@@ -52,7 +52,7 @@ def test_transitive_closure_of_a_chain():
 
 def test_pairs_overlapping_at_rest_keep_their_plan_order():
     from glare.model import Step
-    from glare.optimize.precedence import precedence_matrix
+    from glare.optimization.precedence import precedence_matrix
 
     steps = [Step(i, n, 0, "free", (0, 0, 1), 1.0, after=()) for i, n in enumerate(["screw", "cap", "plate"])]
     steps[2] = Step(2, "plate", 0, "free", (0, 0, 1), 1.0, after=("cap",))

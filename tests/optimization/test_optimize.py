@@ -7,8 +7,8 @@ from glare import examples
 from glare.cli import main
 from glare.errors import InputError
 from glare.io import read_plan, write_plan
-from glare.optimize import optimize, sequence_cost
-from glare.optimize.instances import random_plan
+from glare.optimization import optimize, sequence_cost
+from glare.optimization.instances import random_plan
 
 HAS_PLANNER = importlib.util.find_spec("glare.planning") is not None
 

@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from glare.optimize import build_instance, improve, local_search, nearest_neighbour, order_cost, respects, solve
-from glare.optimize.exact import count_feasible_subsets, lower_bound, solve_exact
-from glare.optimize.ilp import solve_ilp
-from glare.optimize.instances import random_plan
+from glare.optimization import build_instance, improve, local_search, nearest_neighbour, order_cost, respects, solve
+from glare.optimization.exact import count_feasible_subsets, lower_bound, solve_exact
+from glare.optimization.ilp import solve_ilp
+from glare.optimization.instances import random_plan
 
 
 def _brute_force(instance):

@@ -248,7 +248,7 @@ def sequence_cost(plan: Plan, order: Sequence[str] | None = None, assembly: Asse
     """Robot time of `plan`'s steps in `order` (part names; default: the plan's order).
 
     With `assembly`, travel distances are those of :func:`with_clearance`, as in
-    :func:`~glare.optimize.optimize`.
+    :func:`~glare.optimization.optimize`.
 
     Raises
     ------

@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 
 from glare.errors import ConfigError
-from glare.optimize import default_robot, load_robot, robot_from_dict
-from glare.optimize.robot import MotionProfile
+from glare.optimization import default_robot, load_robot, robot_from_dict
+from glare.optimization.robot import MotionProfile
 
 
 def _default_dict() -> dict:
-    return tomllib.loads(resources.files("glare.optimize").joinpath("robot.toml").read_text())
+    return tomllib.loads(resources.files("glare.optimization").joinpath("robot.toml").read_text())
 
 
 class TestMotionProfile:
@@ -37,7 +37,7 @@ class TestDefaultRobot:
 
     def test_load_robot_reads_a_file(self, tmp_path):
         path = tmp_path / "robot.toml"
-        path.write_text(resources.files("glare.optimize").joinpath("robot.toml").read_text())
+        path.write_text(resources.files("glare.optimization").joinpath("robot.toml").read_text())
         assert load_robot(path).tools == default_robot().tools
 
     def test_tray_grid_slots(self):
@@ -91,6 +91,6 @@ def test_malformed_file_errors(tmp_path):
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_robot(bad)
     wrong = tmp_path / "wrong.toml"
-    wrong.write_text(resources.files("glare.optimize").joinpath("robot.toml").read_text().replace("speed = 500.0", "speed = -500.0"))
+    wrong.write_text(resources.files("glare.optimization").joinpath("robot.toml").read_text().replace("speed = 500.0", "speed = -500.0"))
     with pytest.raises(ConfigError, match=r"wrong\.toml: motion\.transfer\.speed must be > 0, got -500\.0"):
         load_robot(wrong)
