@@ -135,12 +135,24 @@ def tilted_case():
     return assembly, good, broken
 
 
-def call(url: str, method: str, path: str, body=None, *, raw: bytes | None = None, headers=None):
-    """One HTTP request to the server at `url`; returns (status, JSON or bytes, response)."""
+_PAGE_TOKEN = object()
+
+
+def call(url: str, method: str, path: str, body=None, *, raw: bytes | None = None, headers=None, token=_PAGE_TOKEN):
+    """One HTTP request to the server at `url`; returns (status, JSON or bytes, response).
+
+    A POST carries the session token the page would (read from ``/api/state``) unless
+    `token` is given (None sends none).
+    """
     where = urlsplit(url)
     conn = http.client.HTTPConnection(where.hostname, where.port, timeout=60)
     data = raw if raw is not None else (None if body is None else json.dumps(body).encode())
     hdrs = {"Content-Type": "application/json"} if data is not None else {}
+    if method == "POST":
+        if token is _PAGE_TOKEN:
+            token = call(url, "GET", "/api/state")[1]["token"]
+        if token is not None:
+            hdrs["X-Glare-Token"] = token
     hdrs.update(headers or {})
     conn.request(method, path, body=data, headers=hdrs)
     res = conn.getresponse()

@@ -13,7 +13,7 @@ from glare.cli import main
 from .helpers import call
 
 
-def test_glare_annotate_serves_an_example_and_extracts_missing_relations(tmp_path):
+def test_glare_annotate_serves_an_example_and_extracts_missing_relations(tmp_path, monkeypatch, capsys):
     cmd = [sys.executable, "-c", "import sys; from glare.cli import main; sys.exit(main())",
            "annotate", "example:stack", "--port", "0"]
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -34,10 +34,18 @@ def test_glare_annotate_serves_an_example_and_extracts_missing_relations(tmp_pat
         assert status == 200 and state["assembly"]["parts"] == ["bottom", "middle", "top"]
         assert state["file"].endswith("stack.relations.json")
         assert len(state["relations"]) >= 2  # extracted, since no relations file existed
+
+        # A second annotator on the same file is refused at start, naming the first.
+        monkeypatch.chdir(tmp_path)
+        assert main(["annotate", "example:stack", "--port", "0"]) == 2
+        err = " ".join(capsys.readouterr().err.split())
+        assert f"another annotator (pid {proc.pid}" in err, err
+
         proc.send_signal(signal.SIGTERM)
         out, _ = proc.communicate(timeout=20)
         assert proc.returncode == 0, out
         assert "stopped" in out
+        assert not (tmp_path / "stack.relations.json.lock").exists()
     finally:
         if proc.poll() is None:
             proc.kill()

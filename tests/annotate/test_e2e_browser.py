@@ -142,7 +142,7 @@ def test_fix_a_relation_and_replan_in_chromium(tmp_path):
     with serving(AnnotatorApp(session, tmp_path, {"fallback": False})) as url, sync_api.sync_playwright() as pw:
         browser, page = _open(pw, url, errors)
         try:
-            assert page.inner_text("#failure-title") == "Planning failed here"
+            assert page.inner_text("#failure-title").startswith("Planning failed")
             assert page.locator("#failure .unremoved").count() == 2
             assert "plate" in page.inner_text('[data-unremoved="peg"]')
             # The concentric relation with the wrong axis goes; the person picks the peg's wall and the bore.
@@ -160,7 +160,7 @@ def test_fix_a_relation_and_replan_in_chromium(tmp_path):
             verdict = page.locator("#replan-verdict")
             assert verdict.get_attribute("data-success") == "true" and verdict.get_attribute("data-valid") == "true"
             assert page.locator("#failure .unremoved").count() == 0
-            assert page.inner_text("#failure-title") == "Planning succeeded"
+            assert page.inner_text("#failure-title").startswith("Plan valid")
             page.click("#show-all")
             page.click("#fit")
             page.screenshot(path=str(ARTIFACTS / "annotator-replan.png"))

@@ -1,4 +1,4 @@
-"""The HTTP API: 4xx for bad requests, never a crash; 127.0.0.1 only; stale tabs get 409."""
+"""The HTTP API: 4xx for bad requests, never a crash; 127.0.0.1 only; stale tabs and sessions get 409."""
 
 from __future__ import annotations
 
@@ -87,11 +87,25 @@ def test_page_scene_and_state_are_served_locally(server):
         ("POST", "/api/load_plan", {"body": {"path": "missing.plan.json"}}, 400, "missing.plan.json"),
         ("POST", "/api/nothing", {"body": {}}, 404, "no such API route"),
         ("POST", "/api/edit", {"raw": b"x" * 10, "headers": {"Content-Type": "text/plain"}}, 415, "JSON"),
+        ("POST", "/api/edit", {"body": {"op": "reject", "id": "r0", "base_version": "0"}}, 400, "must be an integer"),
+        ("POST", "/api/edit", {"body": {"op": "reject", "id": "r0", "base_version": 0.5}}, 400, "must be an integer"),
+        ("POST", "/api/edit", {"body": {"op": "reject", "id": "r0", "base_version": True}}, 400, "must be an integer"),
+        ("POST", "/api/save", {"body": {"base_version": [0]}}, 400, "must be an integer"),
+        ("POST", "/api/save", {"body": {"base_version": 0, "overwrite": "yes"}}, 400, "true or false"),
+        ("POST", "/api/load_disk", {"body": {"base_version": None}}, 409, "reload"),
+        ("POST", "/api/edit", {"raw": b"[" * 100_000 + b"]" * 100_000}, 400, "nests too deep"),
+        ("POST", "/api/edit", {"raw": b'{"a":' * 50_000 + b"1" + b"}" * 50_000}, 400, "nests too deep"),
+        ("POST", "/api/edit", {"body": {"op": "add", "relation": {"type": 3}, "base_version": 0}}, 400, "may not carry"),
+        ("POST", "/api/edit", {"body": {"op": "set_type", "id": "r0", "type": [1], "base_version": 0}}, 400, "unknown relation type"),
+        ("POST", "/api/edit", {"body": {"op": ["confirm"], "id": "r0", "base_version": 0}}, 400, "unknown edit"),
+        ("POST", "/api/edit", {"raw": b"{}", "headers": {"Content-Length": "-5"}}, 400, "negative"),
+        ("POST", "/api/load_plan", {"body": {"path": 7}}, 400, "non-empty string"),
         ("POST", "/api/edit", {"raw": b"{}", "headers": {"Content-Length": "99999999999"}}, 413, "limit"),
         ("GET", "/static/../../session.py", {}, 403, "outside"),
         ("GET", "/static/%2e%2e/server.py", {}, 404, "no file"),
         ("GET", "/nope", {}, 404, "no page"),
         ("GET", "/api/state", {"headers": {"Host": "evil.example:80"}}, 403, "answers only at"),
+        ("POST", "/api/edit", {"body": {"op": "reject", "id": "r0", "base_version": 0}, "token": None}, 403, "X-Glare-Token"),
         ("PUT", "/api/save", {"body": {}}, 405, "not supported"),
     ],
 )
@@ -121,3 +135,64 @@ def test_a_taken_port_is_a_clear_error(server):
     app, url = server
     with pytest.raises(InputError, match="another --port"):
         make_server(app, int(url.rsplit(":", 1)[1]))
+
+
+@pytest.mark.parametrize(
+    ("content_type", "status"),
+    [
+        ("application/json", 200),
+        ("application/json; charset=utf-8", 200),
+        ("Application/JSON", 200),
+        # What browsers send cross-site without a preflight: refused, whatever follows the type.
+        ("text/plain; application/json", 415),
+        ("text/plain;charset=UTF-8", 415),
+        ("application/x-www-form-urlencoded; a=application/json", 415),
+        ("multipart/form-data; boundary=application/json", 415),
+        ("application/jsonp", 415),
+        ("", 415),
+    ],
+)
+def test_only_the_json_media_type_is_accepted(server, relations_file, content_type, status):
+    before = relations_file.read_text()
+    got, payload, _ = _request(server, "POST", "/api/edit", {"op": "reject", "id": "r0", "base_version": 0},
+                               headers={"Content-Type": content_type})
+    assert got == status, payload
+    state = _request(server, "GET", "/api/state")[1]
+    assert state["version"] == (1 if status == 200 else 0)
+    assert relations_file.read_text() == before  # an edit is journaled, not saved
+
+
+def test_a_page_of_another_server_session_is_refused_and_nothing_changes(tmp_path, assembly, relations_file):
+    """A tab left open on the port, from an annotator since restarted (here on another file)."""
+    old_tab_token = AnnotatorApp(AnnotationSession.open(assembly, tmp_path / "other.relations.json"), tmp_path).token
+    app = AnnotatorApp(AnnotationSession.open(assembly, relations_file), tmp_path)
+    before = relations_file.read_text()
+    with serving(app) as url:
+        for route, body in [("/api/edit", {"op": "reject", "id": "r0", "base_version": 0}),
+                            ("/api/save", {"base_version": 0}), ("/api/load_disk", {"base_version": 0})]:
+            status, refused, _ = call(url, "POST", route, body, token=old_tab_token)
+            assert status == 409 and refused["stale_session"], refused
+            assert "earlier annotator session" in refused["error"] and str(relations_file) in refused["error"]
+        state = call(url, "GET", "/api/state")[1]
+        assert state["version"] == 0 and state["token"] == app.token
+    assert relations_file.read_text() == before
+    assert app.session.version == 0
+
+
+def test_an_oversized_body_gets_a_readable_413(server):
+    # The whole 5 MiB is sent: the reply must come after it, not a reset connection.
+    status, payload, res = _request(server, "POST", "/api/edit", raw=b"x" * (5 * 1024 * 1024))
+    assert status == 413 and "limit" in payload["error"]
+    assert res.getheader("Connection") == "close"
+    assert _request(server, "GET", "/api/state")[0] == 200
+
+
+def test_save_says_whether_a_backup_was_written(tmp_path, assembly):
+    app = AnnotatorApp(AnnotationSession.open(assembly, tmp_path / "new.relations.json"), tmp_path)
+    with serving(app) as url:
+        state = call(url, "GET", "/api/state")[1]
+        assert not state["exists"]
+        status, saved, _ = call(url, "POST", "/api/save", {"base_version": 0})
+        assert status == 200 and saved["backup"] is None and saved["exists"]
+        status, saved, _ = call(url, "POST", "/api/save", {"base_version": 0})
+        assert saved["backup"].endswith("new.relations.json.bak")

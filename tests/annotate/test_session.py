@@ -104,14 +104,78 @@ def test_unsaved_edits_come_back_after_a_crash(assembly, relations_file):
     assert AnnotationSession.open(assembly, relations_file).restored == 0
 
 
-def test_a_journal_for_another_version_of_the_file_is_set_aside(assembly, relations_file):
+def test_edits_on_a_file_changed_on_disk_survive_a_restart_as_a_conflict(assembly, relations_file):
     s = AnnotationSession.open(assembly, relations_file)
     s.apply({"op": "reject", "id": "r2"}, 0)
-    relations_file.write_text(relations_file.read_text().replace('"learned"', '"user"'))
+    theirs = relations_file.read_text().replace('"learned"', '"user"')
+    relations_file.write_text(theirs)
+    del s  # restarted before saving
+    again = AnnotationSession.open(assembly, relations_file)
+    assert again.restored == 1 and len(again.model()) == 2  # the edit is back, on the version it was made on
+    assert again.state()["disk_changed"]
+    assert any("changed on disk" in m for m in again.messages)
+    with pytest.raises(EditConflictError, match="Keep yours"):
+        again.save(again.version)
+    assert relations_file.read_text() == theirs
+
+    # Keep mine: the file on disk goes to the backup.
+    state = again.save(again.version, overwrite=True)
+    assert state["backup"] == str(backup_path(relations_file)) and backup_path(relations_file).read_text() == theirs
+    assert len(read_relations(relations_file, assembly)) == 2
+    assert not state["disk_changed"] and not state["dirty"] and state["messages"] == []
+
+
+def test_load_theirs_takes_the_file_on_disk_and_keeps_the_edits_aside(assembly, relations_file):
+    s = AnnotationSession.open(assembly, relations_file)
+    s.apply({"op": "reject", "id": "r2"}, 0)
+    theirs = relations_file.read_text().replace('"threaded": []', '"threaded": ["block"]')
+    relations_file.write_text(theirs)
+    assert s.state()["disk_changed"]
+    state = s.load_disk(1)
+    assert state["version"] == 2 and not state["dirty"] and not state["disk_changed"]
+    assert s.model().threaded == {"block"} and len(s.model()) == 3
+    orphans = list(relations_file.parent.glob("*.orphan"))
+    assert len(orphans) == 1 and '"reject"' in orphans[0].read_text()
+    assert any(orphans[0].name in m for m in state["messages"])
+    s.apply({"op": "reject", "id": "r0"}, 2)
+    s.save(3)  # the file on disk is now the base: no conflict
+    assert relations_file.read_text() != theirs
+    with pytest.raises(EditConflictError):
+        s.load_disk(1)
+
+
+def test_a_journal_of_an_older_format_is_set_aside(assembly, relations_file):
+    journal_path(relations_file).write_text(json.dumps({"format": "glare.annotate-journal/1", "base_sha256": "x"})
+                                            + "\n" + '{"version": 1, "op": {"op": "reject", "id": "r0"}}\n')
     again = AnnotationSession.open(assembly, relations_file)
     assert again.restored == 0 and len(again.model()) == 3
     assert any("not applied" in m for m in again.messages)
     assert list(relations_file.parent.glob("*.orphan"))
+
+
+def test_messages_of_the_load_are_cleared_by_a_save(assembly, relations_file):
+    s = AnnotationSession.open(assembly, relations_file)
+    s.apply({"op": "reject", "id": "r2"}, 0)
+    again = AnnotationSession.open(assembly, relations_file)
+    assert any(m.startswith("restored 1") for m in again.state()["messages"])
+    assert again.save(1)["messages"] == []
+
+
+@pytest.mark.parametrize("version", ["0", 0.0, True, [0], {"v": 0}])
+def test_a_version_that_is_no_integer_is_bad_input(assembly, relations_file, version):
+    s = AnnotationSession.open(assembly, relations_file)
+    with pytest.raises(InputError, match="must be an integer"):
+        s.apply({"op": "reject", "id": "r0"}, version)
+    with pytest.raises(InputError, match="must be an integer"):
+        s.save(version)
+    assert s.version == 0
+
+
+@pytest.mark.parametrize("key", ["relation", "state"])
+def test_an_edit_may_not_carry_journal_only_fields(assembly, relations_file, key):
+    s = AnnotationSession.open(assembly, relations_file)
+    with pytest.raises(InputError, match="may not carry"):
+        s.apply({"op": "add" if key == "relation" else "undo", key: {}}, 0)
 
 
 def test_stale_edit_from_a_second_tab_is_refused(assembly, relations_file):
@@ -170,10 +234,13 @@ def test_a_broken_relations_file_is_a_clear_error(assembly, tmp_path):
 def test_a_new_file_is_created_on_first_save(assembly, tmp_path):
     path = tmp_path / "new.relations.json"
     s = AnnotationSession.open(assembly, path)
+    assert not s.state()["exists"]
     _add_block_plate(s)
-    s.save(1)
+    state = s.save(1)
+    assert state["exists"] and state["backup"] is None
     assert len(read_relations(path, assembly)) == 1
     assert not backup_path(path).exists()
+    assert s.save(1)["backup"] == str(backup_path(path))
 
 
 def test_an_edit_that_cannot_be_journaled_is_taken_back(assembly, relations_file, monkeypatch):

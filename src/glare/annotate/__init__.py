@@ -2,8 +2,9 @@
 
 ``glare annotate PATH`` opens it. The library parts are usable on their own:
 :class:`AnnotationSession` (edits, undo, journal, lossless saves), :func:`propose_relation`
-(two picked faces -> a relation), :func:`failure_report` / :func:`replan` (the failure loop)
-and :func:`make_server` (the HTTP server, 127.0.0.1 only).
+(two picked faces -> a relation), :func:`failure_report` / :func:`headline` / :func:`replan`
+(the failure loop), :class:`AnnotatorLock` (one annotator per file) and :func:`make_server`
+(the HTTP server, 127.0.0.1 only).
 
 Examples
 --------
@@ -19,16 +20,18 @@ Examples
 [('top', 'middle')]
 """
 
-from .failure import failure_report, replan
+from .failure import blocked_cones, failure_report, headline, replan
+from .lock import AnnotatorLock, lock_path
 from .propose import Proposal, propose_relation
 from .scene import encode_scene
-from .server import HOST, AnnotatorApp, make_server
+from .server import HOST, TOKEN_HEADER, AnnotatorApp, make_server
 from .session import AnnotationSession, backup_path, journal_path
 
 __all__ = [
     "AnnotationSession", "journal_path", "backup_path",
+    "AnnotatorLock", "lock_path",
     "Proposal", "propose_relation",
-    "failure_report", "replan",
+    "failure_report", "headline", "blocked_cones", "replan",
     "encode_scene",
-    "HOST", "AnnotatorApp", "make_server",
+    "HOST", "TOKEN_HEADER", "AnnotatorApp", "make_server",
 ]

@@ -4,21 +4,91 @@ A failed ``glare.plan/1`` says which parts were never removed, what blocked each
 direction, and in which state (``sdof``) the part was left. The page shows that with the
 relations of those parts, a person fixes them, and :func:`replan` runs the planner and its
 validator on the edited relations (the paper's re-annotation, section 3.1).
+
+What the page says first is :func:`headline`: one verdict that takes the validator's word
+over the planner's (a plan that removes every part but that the validator refutes is not
+valid), with the reasons, the parts overlapping at rest first since they are the likeliest
+cause. The tried directions of a stuck part are grouped by the parts that blocked them and
+by the nearest axis (:func:`blocked_cones`): a planner tries dozens of directions, and a
+person needs to see "everything around +z is blocked by the cover".
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import time
 
-from ..errors import MissingDependencyError
+import numpy as np
+
 from ..io.plan_json import plan_to_dict
 from ..model.assembly import Assembly
-from ..model.plan import Plan, direction_label
+from ..model.plan import Plan, SDof, direction_label
 from ..model.relation import RelationalModel
 
-__all__ = ["failure_report", "replan"]
+__all__ = ["SDOF_WORDS", "blocked_cones", "failure_report", "headline", "replan"]
+
+#: What each symbolic state (paper section 3.3, after Mosemann) means, in a CAD engineer's words.
+SDOF_WORDS = {
+    SDof.FIX: "cannot move in any direction",
+    SDof.LIN: "slides along one axis",
+    SDof.ROT: "screwed: twists out along its axis",
+    SDof.FITS: "moves only within a plane or a cone of directions",
+    SDof.AGPP: "lifts off a face (any direction away from it)",
+    SDof.FREE: "free to move in any direction",
+}
+
+_AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
+_AXIS_LABELS = ["+x", "-x", "+y", "-y", "+z", "-z"]
+_REASONS_SHOWN = 8
+
+
+def blocked_cones(unremoved) -> list[dict]:
+    """The directions tried for one stuck part, grouped by blockers and nearest world axis.
+
+    Parameters
+    ----------
+    unremoved : Unremoved
+
+    Returns
+    -------
+    list of dict
+        ``{"label", "axis", "count", "spread_deg", "blockers": [part...], "directions": (k, 3)}``
+        per group, in axis order then by blockers. `label` is the axis itself (``"+z"``) when
+        the group is that one direction, else ``"around +z"``; `spread_deg` is the largest
+        angle between a direction of the group and its axis.
+
+    Examples
+    --------
+    >>> from glare.model.plan import Unremoved
+    >>> u = Unremoved("pin", "blocked", blocked_by={"+z": ["cap"], "(0.100, 0.000, 0.995)": ["cap"]},
+    ...               tried=((0, 0, 1), (0.1, 0, 0.995)))
+    >>> [(g["label"], g["count"], g["blockers"]) for g in blocked_cones(u)]
+    [('around +z', 2, ['cap'])]
+    """
+    if not unremoved.tried:
+        return []
+    directions = np.asarray(unremoved.tried, dtype=np.float64)
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    nearest = np.argmax(directions @ _AXES.T, axis=1)
+    groups: dict[tuple[int, tuple[str, ...]], list[int]] = {}
+    for i, d in enumerate(directions):
+        blockers = tuple(sorted(set(unremoved.blocked_by.get(direction_label(unremoved.tried[i]), []))))
+        groups.setdefault((int(nearest[i]), blockers), []).append(i)
+    out = []
+    for (axis, blockers), rows in sorted(groups.items()):
+        members = directions[rows]
+        cos = np.clip(members @ _AXES[axis], -1.0, 1.0)
+        spread = float(np.degrees(np.arccos(cos.min())))
+        exact = len(rows) == 1 and spread < 1e-6
+        out.append({
+            "label": _AXIS_LABELS[axis] if exact else f"around {_AXIS_LABELS[axis]}",
+            "axis": _AXIS_LABELS[axis],
+            "count": len(rows),
+            "spread_deg": round(spread, 1),
+            "blockers": list(blockers),
+            "directions": np.round(members, 4).tolist(),
+        })
+    return out
 
 
 def failure_report(plan: Plan, relation_ids: dict[str, list[str]] | None = None) -> dict:
@@ -33,10 +103,11 @@ def failure_report(plan: Plan, relation_ids: dict[str, list[str]] | None = None)
     Returns
     -------
     dict
-        ``{"success", "removed": [part...], "unremoved": [{"part", "reason", "sdof",
-        "blocked_by": {label: [part...]}, "tried": [{"label", "direction"}], "blockers": [part...],
-        "relations": [id...]}], "interfering": [[a, b]...], "deep_overlaps": [{"parts", "share",
-        "smaller", "message"}], "warnings": [str...], "plan": <glare.plan/1 dict>}``.
+        ``{"success", "removed": [part...], "unremoved": [{"part", "reason", "sdof", "sdof_words",
+        "blocked_by": {label: [part...]}, "tried": [{"label", "direction"}], "cones": [...]
+        (:func:`blocked_cones`), "blockers": [part...], "relations": [id...]}], "interfering":
+        [[a, b]...], "deep_overlaps": [{"parts", "share", "smaller", "message"}], "warnings":
+        [str...], "plan": <glare.plan/1 dict>}``.
     """
     relation_ids = relation_ids or {}
     unremoved = []
@@ -46,8 +117,10 @@ def failure_report(plan: Plan, relation_ids: dict[str, list[str]] | None = None)
             "part": u.part,
             "reason": u.reason,
             "sdof": u.sdof.value,
+            "sdof_words": SDOF_WORDS[u.sdof],
             "blocked_by": {k: sorted(v) for k, v in u.blocked_by.items()},
             "tried": [{"label": direction_label(d), "direction": list(d)} for d in u.tried],
+            "cones": blocked_cones(u),
             "blockers": blockers,
             "relations": list(relation_ids.get(u.part, [])),
         })
@@ -61,6 +134,60 @@ def failure_report(plan: Plan, relation_ids: dict[str, list[str]] | None = None)
         "warnings": list(plan.warnings),
         "plan": plan_to_dict(plan),
     }
+
+
+def headline(plan: Plan | None, verdict: dict | None = None) -> dict:
+    """The one verdict the page puts first, and why.
+
+    Parameters
+    ----------
+    plan : Plan or None
+    verdict : dict or None
+        The validator's verdict on this same `plan` (from :func:`replan`), if it ran.
+
+    Returns
+    -------
+    dict
+        ``{"status", "title", "reasons": [str...]}``; `status` is ``"none"`` (no plan),
+        ``"failed"`` (parts left), ``"invalid"`` (every part removed, the validator refutes
+        it), ``"valid"`` (removed and validated) or ``"unchecked"`` (removed, not validated).
+        "Succeeded" is never said of a plan the validator refutes.
+
+    Examples
+    --------
+    >>> p = Plan("stack", "", ("top", "bottom"), True)
+    >>> headline(p, {"valid": False, "reasons": ["step 0: top: collision (hits bottom)"]})["title"]
+    'Plan NOT valid: the planner removed all 2 parts, but the validator found 1 problem'
+    """
+    if plan is None:
+        return {"status": "none", "title": "Planning", "reasons": []}
+    reasons = [f"{o.message(plan.units)}" for o in plan.deep_overlaps]
+    checked = verdict is not None
+    problems = list(verdict.get("reasons", [])) if checked else []
+    n = len(plan.parts)
+    if not plan.success:
+        status = "failed"
+        title = f"Planning failed: {len(plan.unremoved)} of {n} parts not removed"
+        for u in plan.unremoved:
+            blockers = sorted({p for parts in u.blocked_by.values() for p in parts})
+            why = f"blocked by {', '.join(blockers)}" if blockers else u.reason
+            reasons.append(f"{u.part} {SDOF_WORDS[u.sdof]} and is {why}" if blockers else f"{u.part}: {why}")
+        if checked and not verdict["valid"]:
+            title += "; the validator also refutes the steps made"
+    elif checked and not verdict["valid"]:
+        status = "invalid"
+        title = (f"Plan NOT valid: the planner removed all {n} parts, but the validator found "
+                 f"{len(problems)} problem{'s' if len(problems) != 1 else ''}")
+    elif checked:
+        status = "valid"
+        title = f"Plan valid: all {n} parts removed, and the validator agrees"
+    else:
+        status = "unchecked"
+        title = f"Plan: all {n} parts removed (not validated: Re-plan runs the validator)"
+    reasons += problems
+    if len(reasons) > _REASONS_SHOWN:
+        reasons = reasons[:_REASONS_SHOWN] + [f"… and {len(reasons) - _REASONS_SHOWN} more"]
+    return {"status": status, "title": title, "reasons": reasons}
 
 
 def _jsonable(value):
@@ -77,6 +204,15 @@ def _jsonable(value):
     return str(value)
 
 
+def _plan_and_validate(assembly: Assembly, relations: RelationalModel, **planner_options):
+    """Plan `assembly` on `relations`, then validate the plan: the whole pipeline re-plan runs."""
+    from ..planning import plan
+    from ..verify import validate
+
+    result = plan(assembly, relations, **planner_options)
+    return result, validate(assembly, result)
+
+
 def replan(assembly: Assembly, relations: RelationalModel, **planner_options) -> tuple[Plan, dict]:
     """Plan `assembly` with `relations` (and `planner_options` for :func:`glare.planning.plan`)
     and validate the result.
@@ -85,20 +221,12 @@ def replan(assembly: Assembly, relations: RelationalModel, **planner_options) ->
     -------
     plan : Plan
     verdict : dict
-        ``{"valid": bool, "report": <the validator's report as data>, "seconds": float}``.
-
-    Raises
-    ------
-    MissingDependencyError
-        When this installation has no planner (``glare.planning``).
+        ``{"valid": bool, "reasons": [str...], "report": <the validator's report as data>,
+        "seconds": float}``; `reasons` are the validator's failures, then the pairs it could
+        not judge, one line each.
     """
-    try:
-        plan_fn = importlib.import_module("glare.planning").plan
-        validate_fn = importlib.import_module("glare.verify").validate
-    except (ImportError, AttributeError) as exc:
-        raise MissingDependencyError(f"re-plan needs glare.planning.plan and glare.verify.validate, which are not "
-                                     f"available: {exc}") from exc
     start = time.perf_counter()
-    result = plan_fn(assembly, relations, **planner_options)
-    report = validate_fn(assembly, result)
-    return result, {"valid": bool(report.valid), "report": _jsonable(report), "seconds": time.perf_counter() - start}
+    result, report = _plan_and_validate(assembly, relations, **planner_options)
+    reasons = [str(f) for f in report.failures] + [f"not judged: {u}" for u in report.unjudged]
+    return result, {"valid": bool(report.valid), "reasons": reasons, "report": _jsonable(report),
+                    "seconds": time.perf_counter() - start}

@@ -9,15 +9,24 @@ GET     ``/api/scene``      the mesh index (:func:`~glare.annotate.scene.encode_
 GET     ``/api/scene.bin``  the mesh arrays (``application/octet-stream``)
 POST    ``/api/edit``       ``{"base_version", "op", ...}`` -> new state (409 when stale)
 POST    ``/api/propose``    ``{"part_a", "face_a", "part_b", "face_b"}`` -> proposed relation
-POST    ``/api/save``       ``{"base_version"}`` -> state after an atomic save (409 when stale)
+POST    ``/api/save``       ``{"base_version"[, "overwrite"]}`` -> state after an atomic save
+POST    ``/api/load_disk``  ``{"base_version"}`` drop unsaved edits, take the file on disk
 POST    ``/api/replan``     run the planner on the edited relations -> failure report + verdict
 POST    ``/api/load_plan``  ``{"path"}`` a ``glare.plan/1`` inside the project -> failure report
 ======  ==================  ==============================================================
 
-Bad requests get a 4xx with ``{"error": message}``: 400 malformed JSON or a refused edit,
-403 a path outside the project or a foreign ``Host`` header, 404 an unknown part or route,
-409 a stale version, 413 a body over 4 MiB. An unexpected exception is a 500 for that one
-request; the server keeps serving.
+Every POST needs ``Content-Type: application/json`` exactly (no other media type, which
+browsers send cross-site without asking first) and the header ``X-Glare-Token`` with the
+token that ``/api/state`` gives the page. A page on another site can read neither, and a
+tab left open from an earlier annotator (on the same port, perhaps another file) holds an
+old token: its edits are refused with 409 and ``"stale_session": true``, nothing changes.
+
+Bad requests get a 4xx with ``{"error": message}``: 400 malformed input of any kind (JSON
+that does not parse or nests too deep, fields of the wrong type) or a refused edit, 403 a
+missing token, a path outside the project or a foreign ``Host`` header, 404 an unknown
+part or route, 409 a stale version or session, 413 a body over 4 MiB (read to its end
+first, so the client sees the reply), 415 another content type. An unexpected exception is
+a 500 for that one request; the server keeps serving.
 """
 
 from __future__ import annotations
@@ -25,6 +34,8 @@ from __future__ import annotations
 import json
 import logging
 import mimetypes
+import secrets
+import socket
 import threading
 from functools import partial
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -33,11 +44,11 @@ from urllib.parse import urlsplit
 
 from ..errors import EditConflictError, GlareError, InputError, MissingDependencyError, UnknownPartError
 from ..io.plan_json import read_plan
-from .failure import failure_report, replan
+from .failure import failure_report, headline, replan
 from .scene import encode_scene
 from .session import AnnotationSession
 
-__all__ = ["HOST", "STATIC", "AnnotatorApp", "make_server"]
+__all__ = ["HOST", "STATIC", "TOKEN_HEADER", "AnnotatorApp", "make_server"]
 
 logger = logging.getLogger(__name__)
 
@@ -45,14 +56,19 @@ logger = logging.getLogger(__name__)
 HOST = "127.0.0.1"
 STATIC = Path(__file__).parent / "static"
 _MAX_BODY = 4 * 1024 * 1024
+# How much of a refused oversized body is read and dropped, so the client gets to read the
+# 413 instead of a reset connection; a client sending more than this gets the reset.
+_MAX_DRAIN = 256 * 1024 * 1024
+TOKEN_HEADER = "X-Glare-Token"
 # The page loads nothing from elsewhere; the browser enforces it.
 _CSP = "default-src 'self'; img-src 'self' data: blob:; style-src 'self'; script-src 'self'; connect-src 'self'"
 
 
 class _HttpError(Exception):
-    def __init__(self, status: int, message: str) -> None:
+    def __init__(self, status: int, message: str, **extra) -> None:
         super().__init__(message)
         self.status = status
+        self.extra = extra
 
 
 class AnnotatorApp:
@@ -66,11 +82,18 @@ class AnnotatorApp:
     planner_options : dict or None
         Keyword arguments for :func:`glare.planning.plan` on re-plan (``{"fallback": False}``
         plans strictly by the relations, as the paper does).
+
+    Attributes
+    ----------
+    token : str
+        This server session's secret: a page gets it with the state and sends it with
+        every POST, so a tab from another session (or another site) cannot edit.
     """
 
     def __init__(self, session: AnnotationSession, root: Path, planner_options: dict | None = None) -> None:
         self.planner_options = dict(planner_options or {})
         self.session = session
+        self.token = secrets.token_urlsafe(18)
         self.root = Path(root).resolve()
         self.scene_index, self.scene_blob = encode_scene(session.assembly)
         self.last_replan: dict | None = None
@@ -88,9 +111,25 @@ class AnnotatorApp:
         plan = self.session.plan
         state["failure"] = None if plan is None else failure_report(plan, self._relation_ids())
         state["replan"] = self.last_replan
+        state["headline"] = headline(plan, self.last_replan)
         state["assembly"] = {"name": self.session.assembly.name, "units": self.session.assembly.units,
                              "parts": self.session.assembly.names}
+        state["token"] = self.token
         return state
+
+    def check_token(self, sent: str | None) -> None:
+        """Refuse a POST whose page is not of this session (see the module notes)."""
+        if not sent:
+            raise _HttpError(403, f"the request has no {TOKEN_HEADER} header: only the annotator's own page may edit; "
+                                  "reload it")
+        if not secrets.compare_digest(sent, self.token):
+            raise _HttpError(
+                409,
+                f"this page belongs to an earlier annotator session (the server was restarted, maybe on another "
+                f"file); this server now edits {self.session.path} of {self.session.assembly.name!r}. Nothing was "
+                "changed: reload the page to see and edit that file",
+                stale_session=True,
+            )
 
     def inside_root(self, value) -> Path:
         if not isinstance(value, str) or not value:
@@ -108,11 +147,18 @@ class AnnotatorApp:
         if route == "/api/propose":
             return self.session.propose(body)
         if route == "/api/save":
-            self.session.save(body.get("base_version"))
+            overwrite = body.get("overwrite", False)
+            if not isinstance(overwrite, bool):
+                raise _HttpError(400, f"'overwrite' must be true or false, got {overwrite!r}")
+            backup = self.session.save(body.get("base_version"), overwrite=overwrite)["backup"]
+            return {**self.state(), "backup": backup}
+        if route == "/api/load_disk":
+            self.session.load_disk(body.get("base_version"))
             return self.state()
         if route == "/api/load_plan":
             path = self.inside_root(body.get("path"))
             self.session.plan = read_plan(path, self.session.assembly)
+            self.last_replan = None  # its verdict was on another plan
             return self.state()
         if route == "/api/replan":
             if not self._replan_lock.acquire(blocking=False):
@@ -154,15 +200,18 @@ class _Handler(BaseHTTPRequestHandler):
     def _json(self, status: int, value) -> None:
         self._send(status, json.dumps(value, allow_nan=False, default=str).encode("utf-8"), "application/json")
 
-    def _error(self, status: int, message: str) -> None:
-        self._json(status, {"error": message, "status": status})
+    def _error(self, status: int, message: str, **extra) -> None:
+        self._json(status, {"error": message, "status": status, **extra})
 
     def _guarded(self, work) -> None:
         try:
             self._check_host()
             work()
         except _HttpError as exc:
-            self._error(exc.status, str(exc))
+            if exc.status == 413:
+                self._refuse_body(str(exc))
+            else:
+                self._error(exc.status, str(exc), **exc.extra)
         except EditConflictError as exc:
             self._error(409, str(exc))
         except UnknownPartError as exc:
@@ -178,6 +227,33 @@ class _Handler(BaseHTTPRequestHandler):
         except Exception as exc:  # a bug must cost one request, not the person's session
             logger.exception("annotator request %s %s failed", self.command, self.path)
             self._error(500, f"internal error ({type(exc).__name__}: {exc}); your edits are journaled")
+
+    def _refuse_body(self, message: str) -> None:
+        """Reply 413 and close, reading what the client still sends first.
+
+        Closing a socket with unread data resets the connection, and the client, still
+        sending, would see the reset, not the reply.
+        """
+        self.close_connection = True
+        self.send_response(413)
+        body = json.dumps({"error": message, "status": 413}).encode("utf-8")
+        self.send_header("Content-Type", "application/json")
+        self.send_header("Content-Length", str(len(body)))
+        self.send_header("Connection", "close")
+        self.end_headers()
+        self.wfile.write(body)
+        self.wfile.flush()
+        try:
+            self.connection.shutdown(socket.SHUT_WR)
+            self.connection.settimeout(5)
+            drained = 0
+            while drained < _MAX_DRAIN:
+                chunk = self.rfile.read1(65536)
+                if not chunk:
+                    break
+                drained += len(chunk)
+        except OSError:
+            pass  # the client went away: nothing left to tell it
 
     def _check_host(self) -> None:
         # Refuse requests addressed to another name (DNS rebinding from a web page).
@@ -230,16 +306,23 @@ class _Handler(BaseHTTPRequestHandler):
             length = int(self.headers.get("Content-Length") or 0)
         except ValueError:
             raise _HttpError(400, "Content-Length must be a number") from None
+        if length < 0:
+            raise _HttpError(400, f"Content-Length must not be negative, got {length}")
         if length > _MAX_BODY:
             raise _HttpError(413, f"request body of {length} bytes is over the {_MAX_BODY} byte limit")
         raw = self.rfile.read(length) if length > 0 else b""
-        # JSON only: a plain HTML form on another site cannot send it without the browser asking first.
-        if "application/json" not in (self.headers.get("Content-Type") or ""):
-            raise _HttpError(415, "send the request body as JSON (Content-Type: application/json)")
+        # Exactly JSON: browsers send text/plain (with anything after it) cross-site without
+        # asking first, and application/json only after a preflight this server never answers.
+        media = (self.headers.get("Content-Type") or "").split(";", 1)[0].strip().lower()
+        if media != "application/json":
+            raise _HttpError(415, f"send the request body as JSON (Content-Type: application/json), not {media or 'no type'!r}")
+        self.app.check_token(self.headers.get(TOKEN_HEADER))
         try:
             body = json.loads(raw.decode("utf-8")) if raw else {}
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise _HttpError(400, f"the request body is not valid JSON: {exc}") from None
+        except RecursionError:
+            raise _HttpError(400, "the request body nests too deep to read; the annotator's requests are flat objects") from None
         if not isinstance(body, dict):
             raise _HttpError(400, f"the request body must be a JSON object, got {type(body).__name__}")
         self._json(200, self.app.post(route, body))

@@ -7,12 +7,19 @@ a crash or a closed tab loses nothing: reopening replays the journal onto the fi
 based on. Saving writes ``glare.relations/1`` atomically (temporary file, fsync, rename),
 copies the version it replaces to ``rel.json.bak`` first, and starts a fresh journal.
 
-Two guards keep writers from silently overwriting each other:
+Three guards keep writers from silently overwriting each other:
 
 * every edit and save names the version it was based on; a tab that is behind gets
   :class:`~glare.errors.EditConflictError` (HTTP 409) and must reload;
 * a save checks that the file on disk is still the one this session read (SHA-256), so
-  another program or a second annotator on the same file is detected too.
+  another program is detected too; the person then keeps their version (the one on disk
+  goes to the ``.bak``) or loads the one on disk (their edits go to an ``.orphan`` file);
+* the server ties each page to its session with a token, and a lock file keeps a second
+  annotator process off the file (:mod:`glare.annotate.lock`).
+
+The journal's header holds the relations it was based on, so edits made on a version
+that has since changed on disk come back after a restart as that same conflict, instead
+of being lost.
 """
 
 from __future__ import annotations
@@ -36,7 +43,7 @@ from .propose import propose_relation
 
 __all__ = ["AnnotationSession", "Status", "JOURNAL_FORMAT", "UNCERTAIN_BELOW", "journal_path", "backup_path"]
 
-JOURNAL_FORMAT = "glare.annotate-journal/1"
+JOURNAL_FORMAT = "glare.annotate-journal/2"
 
 #: Relations below this confidence are flagged for review first (besides every learned one).
 UNCERTAIN_BELOW = 0.8
@@ -89,7 +96,8 @@ class AnnotationSession:
     restored : int
         Edits replayed from the journal when the session opened.
     messages : list of str
-        Things the person should be told on load (journal set aside, relations extracted).
+        Things the person should be told until they save (journal restored or set aside,
+        relations extracted, the file changed on disk).
     """
 
     def __init__(self, assembly: Assembly, path: Path, model: RelationalModel, disk_sha: str | None,
@@ -103,7 +111,10 @@ class AnnotationSession:
         self.saved_version = 0
         self._tolerances = model.tolerances
         self._units = model.units
+        # What the edits are based on: the file's hash when read or last written, and its
+        # relations, which the journal's header keeps.
         self._disk_sha = disk_sha
+        self._base = relations_to_dict(model)
         self._lock = threading.RLock()
         self._records: dict[str, dict] = {}
         self._order: list[str] = []
@@ -142,18 +153,29 @@ class AnnotationSession:
         """
         path = Path(path).resolve()
         if path.exists():
-            raw = path.read_bytes()
-            try:
-                data = json.loads(raw.decode("utf-8"))
-                model = relations_from_dict(data, assembly)
-            except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-                raise RelationsFileError(f"relations file {path} is not valid JSON: {exc}") from None
-            except RelationsFileError as exc:
-                raise RelationsFileError(f"{path}: {exc}") from None
-            session = cls(assembly, path, model, _sha256(raw), plan)
+            model, raw = _read_file(path, assembly)
+            disk_sha = _sha256(raw)
         else:
             model = initial if initial is not None else RelationalModel(units=assembly.units)
-            session = cls(assembly, path, model, None, plan)
+            disk_sha = None
+        header = _journal_header(path)
+        changed_under_journal = (header is not None and header.get("base_sha256") != disk_sha
+                                 and isinstance(header.get("base"), dict))
+        if changed_under_journal:
+            # Unsaved edits on a version that changed on disk since: replay them on the version
+            # they were made on, and let the person choose (the same conflict as at save time).
+            try:
+                model = relations_from_dict(header["base"], assembly)
+            except RelationsFileError as exc:
+                raise RelationsFileError(f"{journal_path(path)}: its base relations do not fit {assembly.name}: {exc}; "
+                                         "move the journal away to open the file as it is") from None
+            disk_sha = header["base_sha256"]
+        session = cls(assembly, path, model, disk_sha, plan)
+        if changed_under_journal:
+            session.messages.append(
+                f"{path.name} changed on disk after your unsaved edits were made; they are restored on the version "
+                "they were made on. Keep yours (the file on disk goes to the .bak) or load the file on disk"
+            )
         try:
             session._recover()
         except OSError as exc:
@@ -172,8 +194,8 @@ class AnnotationSession:
         lines = journal.read_text(encoding="utf-8").splitlines()
         header = _parse_line(lines[0]) if lines else None
         if not header or header.get("format") != JOURNAL_FORMAT or header.get("base_sha256") != self._disk_sha:
-            aside = journal.with_name(f"{journal.name}.{time.strftime('%Y%m%d-%H%M%S')}.orphan")
-            journal.replace(aside)
+            # An older journal format, or a broken header: it cannot be replayed safely.
+            aside = self._set_journal_aside()
             self.messages.append(
                 f"unsaved edits in {journal.name} were made on another version of {self.path.name}; "
                 f"they were kept in {aside.name} but not applied"
@@ -195,8 +217,14 @@ class AnnotationSession:
         # Rewrite the journal as it was replayed, dropping any torn line.
         self._start_journal(entries_from=entries)
 
+    def _set_journal_aside(self) -> Path:
+        journal = journal_path(self.path)
+        aside = journal.with_name(f"{journal.name}.{time.strftime('%Y%m%d-%H%M%S')}.orphan")
+        journal.replace(aside)
+        return aside
+
     def _start_journal(self, entries_from=()) -> None:
-        header = {"format": JOURNAL_FORMAT, "file": self.path.name, "base_sha256": self._disk_sha}
+        header = {"format": JOURNAL_FORMAT, "file": self.path.name, "base_sha256": self._disk_sha, "base": self._base}
         text = "".join(json.dumps(e, separators=(",", ":")) + "\n" for e in [header, *entries_from])
         atomic_write_text(journal_path(self.path), text)
 
@@ -264,6 +292,8 @@ class AnnotationSession:
                 relations.append(item)
             return {
                 "file": str(self.path),
+                "exists": self.path.exists(),
+                "disk_changed": _disk_sha(self.path) != self._disk_sha,
                 "version": self.version,
                 "saved_version": self.saved_version,
                 "dirty": self.version != self.saved_version,
@@ -277,7 +307,10 @@ class AnnotationSession:
 
     # ------------------------------------------------------------------ edits
     def _check_version(self, base_version) -> None:
-        if base_version is None or int(base_version) != self.version:
+        # bool is an int in Python, but true is no version a page sends.
+        if base_version is not None and (isinstance(base_version, bool) or not isinstance(base_version, int)):
+            raise InputError(f"'base_version' must be an integer (the version the page shows), got {base_version!r}")
+        if base_version is None or base_version != self.version:
             raise EditConflictError(
                 f"these relations changed since your page loaded them (now version {self.version}, your page "
                 f"has {base_version}), probably in another tab; reload the page to see the changes, then redo your edit"
@@ -310,6 +343,9 @@ class AnnotationSession:
         """
         if not isinstance(op, dict):
             raise InputError("an edit must be a JSON object with an 'op' field")
+        if "relation" in op or "state" in op:
+            # Those carry a whole relation or snapshot, trusted only when replaying the journal.
+            raise InputError("an edit may not carry 'relation' or 'state'; add a relation by its two picked faces")
         with self._lock:
             self._check_version(base_version)
             before, undo, redo = self._snapshot(), list(self._undo), list(self._redo)
@@ -411,34 +447,109 @@ class AnnotationSession:
         return {"relation": relation_to_dict(proposal.relation), "notes": list(proposal.notes)}
 
     # ------------------------------------------------------------------ saving
-    def save(self, base_version) -> dict:
+    def save(self, base_version, *, overwrite: bool = False) -> dict:
         """Write the edited relations to :attr:`path`: backup of the old file, atomic replace, new journal.
+
+        Parameters
+        ----------
+        base_version : int
+        overwrite : bool
+            Save even though the file changed on disk since this session read it (the
+            person chose to keep their version); the version on disk goes to the backup.
+
+        Returns
+        -------
+        dict
+            The new :meth:`state`, with ``"backup"``: the path of the backup written, or
+            None when there was no file to back up.
 
         Raises
         ------
         EditConflictError
             When `base_version` is stale, or the file on disk changed since this session
-            read or last wrote it (another annotator or program saved it).
+            read or last wrote it (another annotator or program saved it) and not `overwrite`.
         """
         with self._lock:
             self._check_version(base_version)
             on_disk = _disk_sha(self.path)
-            if on_disk != self._disk_sha:
+            if on_disk != self._disk_sha and not overwrite:
                 raise EditConflictError(
                     f"{self.path} was changed by another program or annotator since this page opened it; "
-                    "nothing was saved. Your edits are kept in the journal: copy what you need, then restart "
-                    "the annotator on the new file"
+                    "nothing was saved. Keep yours (the file on disk goes to the .bak) or load the file on disk "
+                    "(your edits go to an .orphan file beside it)"
                 )
-            text = json.dumps(relations_to_dict(self.model()), indent=1) + "\n"
+            model = self.model()
+            text = json.dumps(relations_to_dict(model), indent=1) + "\n"
+            backup = None
             if on_disk is not None:
-                atomic_write_text(backup_path(self.path), self.path.read_text(encoding="utf-8"))
+                backup = atomic_write_text(backup_path(self.path), self.path.read_text(encoding="utf-8"))
             atomic_write_text(self.path, text)
-            self._disk_sha = _sha256(text.encode("utf-8"))
-            self.saved_version = self.version
-            self.restored = 0
-            self.messages = [m for m in self.messages if not m.startswith("restored ")]
-            self._start_journal()
+            self._saved(model, text.encode("utf-8"))
+            state = self.state()
+            state["backup"] = None if backup is None else str(backup)
+            return state
+
+    def _saved(self, model: RelationalModel, raw: bytes) -> None:
+        """The file now holds `model` as `raw`: it is the new base, and the journal starts over."""
+        self._disk_sha = _sha256(raw)
+        self._base = relations_to_dict(model)
+        self.saved_version = self.version
+        self.restored = 0
+        # What was said on load is about edits that are now saved.
+        self.messages = []
+        self._start_journal()
+
+    def load_disk(self, base_version) -> dict:
+        """Drop the unsaved edits and take the file as it is on disk now ("load theirs").
+
+        The edits are not lost: the journal moves to an ``.orphan`` file beside it. The
+        version number goes on, so any other tab is refused and reloads.
+
+        Raises
+        ------
+        EditConflictError
+            When `base_version` is stale.
+        RelationsFileError
+            When the file on disk is not a valid ``glare.relations/1`` for the assembly.
+        """
+        with self._lock:
+            self._check_version(base_version)
+            if not self.path.exists():
+                raise InputError(f"{self.path} does not exist on disk (it was deleted); save to create it again")
+            model, raw = _read_file(self.path, self.assembly)
+            aside = self._set_journal_aside()
+            self._records, self._order, self._next = {}, [], 0
+            self._threaded = set(model.threaded)
+            self._tolerances, self._units = model.tolerances, model.units
+            for relation in model.relations:
+                self._insert(relation, Status.CONFIRMED if relation.source is RelationSource.USER else Status.PENDING)
+            self._undo.clear()
+            self._redo.clear()
+            self.version += 1
+            self._saved(model, raw)
+            self.messages = [f"loaded {self.path.name} as it is on disk; your unsaved edits are in {aside.name}"]
             return self.state()
+
+
+def _read_file(path: Path, assembly: Assembly) -> tuple[RelationalModel, bytes]:
+    """The relations in `path` and the bytes they were read from (whose hash guards saves)."""
+    raw = path.read_bytes()
+    try:
+        return relations_from_dict(json.loads(raw.decode("utf-8")), assembly), raw
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise RelationsFileError(f"relations file {path} is not valid JSON: {exc}") from None
+    except RelationsFileError as exc:
+        raise RelationsFileError(f"{path}: {exc}") from None
+
+
+def _journal_header(path: Path) -> dict | None:
+    """The header of `path`'s journal when it is one this version writes, else None."""
+    try:
+        with journal_path(path).open(encoding="utf-8") as handle:
+            header = _parse_line(handle.readline())
+    except (FileNotFoundError, UnicodeDecodeError):
+        return None
+    return header if header and header.get("format") == JOURNAL_FORMAT else None
 
 
 def _parse_line(line: str):

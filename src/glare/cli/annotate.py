@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import importlib
 import signal
 from pathlib import Path
 
-from . import command, console, err_console
+from . import command, console
 
 __all__: list[str] = []
 
@@ -42,13 +41,10 @@ def _load(path: str):
 
 
 def _initial_relations(assembly):
-    try:
-        extract = importlib.import_module("glare.relations").extract_relations
-    except (ImportError, AttributeError):
-        err_console.print("relation extraction is not available; starting with no relations")
-        return None
+    from ..relations import extract_relations
+
     with console.status(f"extracting relations of {len(assembly)} parts"):
-        return extract(assembly)
+        return extract_relations(assembly)
 
 
 def _interrupt(signum, frame):
@@ -56,15 +52,28 @@ def _interrupt(signum, frame):
 
 
 def _cmd_annotate(args) -> int:
-    from ..annotate import AnnotationSession, AnnotatorApp, make_server
-    from ..io import read_plan
+    from ..annotate import AnnotatorLock
 
     with console.status(f"loading {args.path}"):
         assembly = _load(args.path)
     relations_path = args.relations or Path.cwd() / f"{Path(assembly.name).stem or 'assembly'}.relations.json"
+    # Before anything is extracted or journaled: a second annotator on the file stops here.
+    lock = AnnotatorLock(relations_path).acquire()
+    try:
+        return _serve(args, assembly, relations_path, lock)
+    finally:
+        lock.release()
+
+
+def _serve(args, assembly, relations_path: Path, lock) -> int:
+    from ..annotate import AnnotationSession, AnnotatorApp, make_server
+    from ..io import read_plan
+
     initial = None if relations_path.exists() else _initial_relations(assembly)
     plan = read_plan(args.plan, assembly) if args.plan else None
     session = AnnotationSession.open(assembly, relations_path, initial=initial, plan=plan)
+    if lock.note:
+        session.messages.append(lock.note)
     if initial is not None:
         session.messages.append(f"{len(initial)} relations extracted from the geometry; Save writes them to {relations_path.name}")
     for note in session.messages:

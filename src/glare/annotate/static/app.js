@@ -24,7 +24,9 @@ window.glare = { ready: false, timing: { script_ms: performance.now() }, app };
 
 // ------------------------------------------------------------------ server calls
 async function api(route, body) {
-  const opts = body === undefined ? {} : { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) };
+  // The token ties this page to the server session (and file) it was loaded from.
+  const headers = { 'Content-Type': 'application/json', 'X-Glare-Token': app.state ? app.state.token : '' };
+  const opts = body === undefined ? {} : { method: 'POST', headers, body: JSON.stringify(body) };
   const res = await fetch(route, opts);
   const data = await res.json().catch(() => ({ error: `bad reply (${res.status})` }));
   if (!res.ok) {
@@ -477,7 +479,7 @@ function selectRelation(id) {
 
 function renderFailure() {
   const f = app.state.failure;
-  $('failure-title').textContent = !f ? 'Planning' : f.success ? 'Planning succeeded' : 'Planning failed here';
+  $('failure-title').textContent = app.state.headline.title;
   $('plan-section').hidden = !f;
   const box = $('failure');
   box.innerHTML = '';
