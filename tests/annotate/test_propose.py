@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from glare.annotate import propose_relation
+from glare.annotate import AnnotationSession, propose_relation
 from glare.errors import InputError, UnknownPartError
 from glare.model import SurfaceType
 
-from .helpers import BORE, face_where
+from .helpers import BORE, face_where, make_assembly
 
 
 def _faces(assembly):
@@ -44,7 +44,7 @@ def test_swapping_the_picks_flips_the_normal(assembly):
     np.testing.assert_allclose(r.direction, [0, 0, -1], atol=1e-9)
 
 
-def test_coaxial_cylinders_become_concentric_and_screwed_when_threaded(assembly):
+def test_coaxial_cylinders_become_concentric(assembly):
     f = _faces(assembly)
     r = propose_relation(*f["peg_wall"], *f["plate_bore"]).relation
     assert r.type == "concentric"
@@ -54,13 +54,49 @@ def test_coaxial_cylinders_become_concentric_and_screwed_when_threaded(assembly)
     np.testing.assert_allclose(r.origin[:2], BORE[:2], atol=1e-6)
     assert r.region.interval[1] - r.region.interval[0] == pytest.approx(10.0, abs=1e-6)
     assert r.region.radius == pytest.approx(4.8) and r.clearance == pytest.approx(0.2)
-    assert propose_relation(*f["peg_wall"], *f["plate_bore"], threaded={"peg"}).relation.type == "screwed"
+
+
+def test_a_threaded_part_is_screwed_only_where_the_hole_grips_it(assembly):
+    # 0.2 mm radial clearance round a 4.8 mm screw: a clearance bore, the screw slides in it.
+    f = _faces(assembly)
+    loose = propose_relation(*f["peg_wall"], *f["plate_bore"], threaded={"peg"})
+    assert loose.relation.type == "concentric"
+    assert any("not screwed" in n and "clearance bore" in n for n in loose.notes), loose.notes
+    # 0.05 mm: within the 2 % of the radius a thread grips in, as the geometric extraction decides.
+    tight = make_assembly(peg_radius=4.95)
+    f = _faces(tight)
+    gripping = propose_relation(*f["peg_wall"], *f["plate_bore"], threaded={"peg"})
+    assert gripping.relation.type == "screwed" and "marked threaded" in " ".join(gripping.notes)
+    assert propose_relation(*f["peg_wall"], *f["plate_bore"]).relation.type == "concentric"  # not threaded
+
+
+def test_a_proposal_on_faces_already_related_warns(assembly, relations_file):
+    f = _faces(assembly)
+    session = AnnotationSession.open(assembly, relations_file)
+    pick = {"part_a": "peg", "face_a": f["peg_wall"][1], "part_b": "plate", "face_b": f["plate_bore"][1]}
+    same = session.propose(pick)
+    assert same["clashes"] == [{"id": "r1", "kind": "duplicate", "type": "concentric"}]
+    assert "duplicate of r1" in same["warnings"][0]
+    session.apply({"op": "threaded", "part": "peg", "value": True}, 0)
+    session.apply({"op": "set_type", "id": "r1", "type": "screwed"}, 1)
+    other = session.propose({**pick, "part_a": "plate", "face_a": pick["face_b"], "part_b": "peg", "face_b": pick["face_a"]})
+    assert other["relation"]["type"] == "concentric"  # the 0.2 mm bore does not grip
+    assert "contradicts r1 (screwed" in other["warnings"][0]
+    # Added anyway, both are flagged in the list until one goes.
+    session.apply({"op": "add", **pick}, 2)
+    rels = {r["id"]: r for r in session.state()["relations"]}
+    assert [c["id"] for c in rels["r3"]["clashes"]] == ["r1"] and [c["id"] for c in rels["r1"]["clashes"]] == ["r3"]
+    session.apply({"op": "reject", "id": "r1"}, 3)
+    assert session.state()["relations"][3]["clashes"] == []
+    contact = session.propose({"part_a": "block", "face_a": f["block_bottom"][1], "part_b": "plate",
+                               "face_b": f["plate_top"][1]})
+    assert [c["id"] for c in contact["clashes"]] == ["r0"]
 
 
 @pytest.mark.parametrize(
     ("a", "b", "match"),
     [
-        ("block_top", "plate_top", "not opposite"),
+        ("block_top", "plate_top", "do not face each other: their outward normals point the same way"),
         ("peg_top", "block_bottom", "apart"),
         ("block_side", "plate_bore", "cannot relate a plane face to a cylinder face"),
     ],

@@ -3,10 +3,15 @@
 The annotator calls this when a person picks a face on part a and a face on part b:
 two planes with opposite normals that lie on each other become ``congruent`` with their
 overlap as the region; two coaxial cylinders (or cones) become ``concentric``, or
-``screwed`` when either part is marked threaded or a face is a modelled thread. The same
-conditions the paper uses for its geometric analysis (section 3.2: parallelism,
-coincidence and overlap for planes; concentricity and overlap for cylinders), with the
-ISO 2768 deviation of the smaller part as the coincidence tolerance.
+``screwed`` when either part is marked threaded or a face is a modelled thread *and* the
+hole grips the shaft (a threaded screw in a clearance bore is concentric: it slides out
+once unscrewed from the nut beyond). The same conditions the paper uses for its geometric
+analysis (section 3.2: parallelism, coincidence and overlap for planes; concentricity and
+overlap for cylinders), with the ISO 2768 deviation of the smaller part as the coincidence
+tolerance, and the same grip rule as the geometric extraction
+(:data:`glare.relations.brep.THREAD_GAP_RATIO`).
+
+:func:`clash` tells when a relation repeats or contradicts another on the same faces.
 """
 
 from __future__ import annotations
@@ -19,9 +24,10 @@ import shapely
 from ..errors import InputError
 from ..model.assembly import Face, Part, SurfaceType
 from ..model.relation import Region, Relation, RelationSource, RelationType
+from ..relations.brep import THREAD_GAP_RATIO
 from ..tolerances import TOLERANCES, Tolerances
 
-__all__ = ["Proposal", "propose_relation"]
+__all__ = ["Proposal", "clash", "propose_relation"]
 
 _AXIAL = (SurfaceType.CYLINDER, SurfaceType.CONE)
 
@@ -78,10 +84,11 @@ def _congruent(part_a, fa, tri_a, part_b, fb, tri_b, tol: float, tolerances: Tol
     n_a, n_b = fa.direction, fb.direction
     cos_limit = np.cos(np.radians(tolerances.angle_deg))
     if float(n_a @ n_b) > -cos_limit:
-        angle = np.degrees(np.arccos(np.clip(-(n_a @ n_b), -1.0, 1.0)))
+        between = np.degrees(np.arccos(np.clip(n_a @ n_b, -1.0, 1.0)))
+        facing = "point the same way" if between < tolerances.angle_deg else f"are {between:.1f}° apart"
         raise InputError(
-            f"the two planar faces are not opposite: their normals are {angle:.1f}° from anti-parallel "
-            f"(at most {tolerances.angle_deg}° allowed); pick the two faces that touch"
+            f"the two planar faces do not face each other: their outward normals {facing}, and touching faces "
+            f"point opposite ways (180°, within {tolerances.angle_deg}°); pick the two faces that touch"
         )
     # Contact normal from b into a: b's outward normal, averaged with a's inward one.
     normal = n_b - n_a
@@ -145,7 +152,12 @@ def _axial(part_a, fa, tri_a, part_b, fb, tri_b, tol, tolerances: Tolerances, th
     radii = [r for r in (fa.radius, fb.radius) if np.isfinite(r)]
     radius = min(radii) if radii else float("nan")
     clearance = abs(radii[0] - radii[1]) if len(radii) == 2 else 0.0
-    is_screwed = part_a.name in threaded or part_b.name in threaded or fa.helical or fb.helical
+    thread = part_a.name in threaded or part_b.name in threaded or fa.helical or fb.helical
+    grip = THREAD_GAP_RATIO * radius if np.isfinite(radius) else float("inf")
+    gap = _radial_gap(fa, fb)
+    # A thread holds only where the hole is as tight as the thread: a clearance bore (ISO 273
+    # leaves at least ~5 % of the radius) lets the screw slide once its nut is off.
+    is_screwed = thread and gap <= grip
     relation = Relation(
         type=RelationType.SCREWED if is_screwed else RelationType.CONCENTRIC,
         parts=(part_a.name, part_b.name),
@@ -162,11 +174,49 @@ def _axial(part_a, fa, tri_a, part_b, fb, tri_b, tol, tolerances: Tolerances, th
         source=RelationSource.USER,
     )
     notes = [f"axial overlap {max(hi - lo, 0.0):.4g} {units}", f"radial clearance {clearance:.3g} {units}"]
-    if clearance > tolerances.fit_clearance + tol:
+    shaft = 2.0 * radius if np.isfinite(radius) else 0.0
+    if clearance > tolerances.radial_clearance(shaft) + tol:
         notes.append("the radii differ more than a fit: check that these faces really mate")
     if is_screwed:
         notes.append("screwed because a part is marked threaded" if not (fa.helical or fb.helical) else "screwed: a face is a modelled thread")
+    elif thread:
+        notes.append(f"concentric, not screwed: the {gap:.3g} {units} radial gap is a clearance bore (a thread grips "
+                     f"within {grip:.2g} {units}); a thread grips only in a hole that fits it (tapped, or a nut)")
     return Proposal(relation, tuple(notes))
+
+
+def _radial_gap(fa: Face, fb: Face) -> float:
+    """Hole radius minus shaft radius (negative: they interfere, as a thread modelled at
+    nominal size in a hole modelled at its minor diameter); 0 when a radius is unknown."""
+    if not (np.isfinite(fa.radius) and np.isfinite(fb.radius)):
+        return 0.0
+    if fa.is_hole is None and fb.is_hole is None:
+        return abs(fa.radius - fb.radius)
+    hole, shaft = (fa, fb) if fa.is_hole or fb.is_hole is False else (fb, fa)
+    return float(hole.radius - shaft.radius)
+
+
+def clash(new: Relation, old: Relation) -> str | None:
+    """Whether `new` repeats or contradicts `old` on the same faces.
+
+    Returns
+    -------
+    str or None
+        ``"duplicate"`` (same type on a shared face of each part), ``"contradicts"``
+        (another type there), or None (no face in common, or faces unknown).
+
+    Examples
+    --------
+    >>> a = Relation("concentric", ("peg", "plate"), (0, 0, 0), (0, 0, 1), faces=((0,), (3,)))
+    >>> clash(a, a.swapped()), clash(a, Relation("screwed", ("plate", "peg"), (0, 0, 0), (0, 0, 1), faces=((3,), (0,))))
+    ('duplicate', 'contradicts')
+    """
+    if set(new.parts) != set(old.parts):
+        return None
+    mine, theirs = dict(zip(new.parts, new.faces)), dict(zip(old.parts, old.faces))
+    if not all(set(mine[p]) & set(theirs[p]) for p in new.parts):
+        return None
+    return "duplicate" if new.type is old.type else "contradicts"
 
 
 def propose_relation(part_a: Part, face_a: int, part_b: Part, face_b: int, *, threaded=(),

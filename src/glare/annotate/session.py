@@ -39,7 +39,7 @@ from ..model.assembly import Assembly
 from ..model.plan import Plan
 from ..model.relation import RelationalModel, RelationSource, RelationType
 from ..tolerances import TOLERANCES
-from .propose import propose_relation
+from .propose import clash, propose_relation
 
 __all__ = ["AnnotationSession", "Status", "JOURNAL_FORMAT", "UNCERTAIN_BELOW", "journal_path", "backup_path"]
 
@@ -277,9 +277,26 @@ class AnnotationSession:
             relations = [self._records[r]["relation"] for r in self._order if self._records[r]["status"] != Status.REJECTED]
             return RelationalModel(tuple(relations), frozenset(self._threaded), self._tolerances, self._units)
 
+    def _clashes(self, relation, skip: str | None = None, by_pair: dict | None = None) -> list[dict]:
+        """Kept relations that `relation` repeats or contradicts on the same faces (:func:`clash`)."""
+        pair = frozenset(relation.parts)
+        candidates = by_pair.get(pair, []) if by_pair is not None else self._order
+        out = []
+        for rid in candidates:
+            rec = self._records[rid]
+            if rid == skip or rec["status"] == Status.REJECTED:
+                continue
+            kind = clash(relation, rec["relation"])
+            if kind:
+                out.append({"id": rid, "kind": kind, "type": rec["relation"].type.value})
+        return out
+
     def state(self) -> dict:
         """Everything the page shows, as JSON-ready data."""
         with self._lock:
+            by_pair: dict[frozenset, list[str]] = {}
+            for rid in self._order:
+                by_pair.setdefault(frozenset(self._records[rid]["relation"].parts), []).append(rid)
             relations = []
             for rid in self._order:
                 rec = self._records[rid]
@@ -288,6 +305,7 @@ class AnnotationSession:
                 item.update(
                     id=rid, status=rec["status"], original_source=rec["was"],
                     uncertain=rec["was"] == RelationSource.LEARNED.value or r.confidence < UNCERTAIN_BELOW,
+                    clashes=[] if rec["status"] == Status.REJECTED else self._clashes(r, rid, by_pair),
                 )
                 relations.append(item)
             return {
@@ -440,11 +458,22 @@ class AnnotationSession:
         Returns
         -------
         dict
-            ``{"relation": <glare.relations/1 item>, "notes": [...]}``.
+            ``{"relation": <glare.relations/1 item>, "notes": [...], "clashes": [{"id", "kind",
+            "type"}], "warnings": [...]}``: the kept relations on the same faces, and what to do.
         """
         with self._lock:
             proposal = self._propose(op)
-        return {"relation": relation_to_dict(proposal.relation), "notes": list(proposal.notes)}
+            clashes = self._clashes(proposal.relation)
+        warnings = []
+        for c in clashes:
+            if c["kind"] == "duplicate":
+                warnings.append(f"duplicate of {c['id']} ({c['type']}, on the same faces): adding it counts the "
+                                "contact twice; confirm that one instead")
+            else:
+                warnings.append(f"contradicts {c['id']} ({c['type']}, on the same faces): keep one of them, "
+                                f"retype {c['id']} or reject it")
+        return {"relation": relation_to_dict(proposal.relation), "notes": list(proposal.notes),
+                "clashes": clashes, "warnings": warnings}
 
     # ------------------------------------------------------------------ saving
     def save(self, base_version, *, overwrite: bool = False) -> dict:
