@@ -8,7 +8,7 @@
 - Every true relation has a contact: a planar overlap of positive area, an axial overlap
   of positive length.
 - The true sequence is feasible: each part leaves along its direction without hitting a
-  part still in place (:func:`sweep_blockers`, a ray-based sweep).
+  part still in place (:func:`sweep_blockers`, the planner's swept collision).
 - An interlocked assembly's remaining parts are blocked along every tested direction.
 """
 
@@ -19,9 +19,8 @@ from dataclasses import dataclass, field
 
 import manifold3d
 import numpy as np
-import trimesh
-from trimesh.ray.ray_pyembree import RayMeshIntersector
 
+from ..geometry.sweep import CollisionWorld
 from .builder import Generated
 from .csg import to_manifold
 
@@ -35,16 +34,6 @@ OVERLAP_VOLUME = 1e-3
 #: Largest gap (mm) that counts as touching. A zero-clearance fit is tessellated with a gap of
 #: about r (pi / n)^2 (csg), below 0.03 mm for every radius the families use.
 TOUCH_GAP = 0.05
-#: Inward offset (mm) of the sweep's ray origins, so that resting contacts do not block.
-_SWEEP_INSET = 2e-3
-#: How far ahead of its inset origin each sweep ray starts (mm).
-_SWEEP_LEAD = 2e-2
-#: Rays that must hit for a part to block: one or two rays of thousands that meet an
-#: obstacle are a ray grazing the edge of a face the part slides along exactly (a dovetail's
-#: flank at its exit), at the limit of embree's float32 arithmetic.
-_SWEEP_MIN_HITS = 3
-#: Surface samples per part for the sweep, besides its vertices.
-_SWEEP_SAMPLES = 1500
 
 
 @dataclass
@@ -163,88 +152,26 @@ def check_generated(gen: Generated, *, sweep: bool = True, validate: bool = True
 # --------------------------------------------------------------------------- sweep
 
 
-def _inset_samples(vertices: np.ndarray, triangles: np.ndarray, count: int, rng) -> np.ndarray:
-    """Vertices and area-weighted surface samples, moved `_SWEEP_INSET` into the solid: (k, 3)."""
-    mesh = trimesh.Trimesh(vertices, triangles, process=False, validate=False)
-    corners = vertices[triangles]
-    areas = mesh.area_faces
-    pick = np.searchsorted(np.cumsum(areas), rng.uniform(0, areas.sum(), count))
-    pick = np.minimum(pick, len(triangles) - 1)
-    u, v = rng.uniform(size=(2, count))
-    flip = u + v > 1
-    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
-    c = corners[pick]
-    samples = c[:, 0] + u[:, None] * (c[:, 1] - c[:, 0]) + v[:, None] * (c[:, 2] - c[:, 0])
-    # A vertex normal is an average: moved along it, a corner may stay almost on one of its
-    # faces, and a ray along that face grazes the neighbour; vertices go ten times deeper.
-    return np.concatenate([vertices - mesh.vertex_normals * (10 * _SWEEP_INSET),
-                           samples - mesh.face_normals[pick] * _SWEEP_INSET])
-
-
-class _SweepCache:
-    """Inset samples and embree scenes of each part, built once per check."""
-
-    def __init__(self, gen: Generated, rng) -> None:
-        self.gen, self.rng = gen, rng
-        self._points: dict[str, np.ndarray] = {}
-        self._scenes: dict[str, RayMeshIntersector] = {}
-
-    def points(self, name: str) -> np.ndarray:
-        if name not in self._points:
-            self._points[name] = _inset_samples(*self.gen.meshes[name], _SWEEP_SAMPLES, self.rng)
-        return self._points[name]
-
-    def hits(self, points: np.ndarray, direction: np.ndarray, name: str) -> bool:
-        """Does any ray from `points` along `direction` hit part `name`?"""
-        if name not in self._scenes:
-            v, f = self.gen.meshes[name]
-            self._scenes[name] = RayMeshIntersector(trimesh.Trimesh(v, f, process=False, validate=False))
-        # Start a little ahead: a ray grazing an edge of a part it slides along reports a hit
-        # at the start, while a face in the way is still hit (or the start lies inside it).
-        origins = points + direction * _SWEEP_LEAD
-        hit = self._scenes[name].intersects_any(origins, np.broadcast_to(direction, points.shape))
-        return int(hit.sum()) >= _SWEEP_MIN_HITS
-
-
-def sweep_blockers(gen: Generated, part: str, direction, present, *, rng=None, cache: _SweepCache | None = None,
+def sweep_blockers(gen: Generated, part: str, direction, present, *, world: CollisionWorld | None = None,
                    first: bool = False) -> list[str]:
     """Parts of `present` that `part` would hit when translated along `direction` to infinity.
 
-    Rays go from points just inside `part` along `direction` against each candidate, and
-    from points just inside each candidate along the opposite direction against `part`,
-    so that a corner of either one in the other's way is found. Resting contacts do not
-    block (the origins are inset). With `first`, stops at the first blocker.
+    The planner's swept collision (:class:`glare.geometry.sweep.CollisionWorld`) decides:
+    resting contacts and fasteners modelled at nominal size do not block, so what the
+    generator calls feasible is what the planner can find. With `first`, stops at the first
+    blocker. Pass one `world` for many sweeps of one assembly.
     """
-    cache = cache or _SweepCache(gen, np.random.default_rng(0) if rng is None else rng)
-    d = np.asarray(direction, dtype=np.float64)
-    d = d / np.linalg.norm(d)
-    frame = np.linalg.svd(d[None])[2][1:]  # (2, 3) orthonormal complement of d
-    v = gen.meshes[part][0]
-    own_flat, own_along = v @ frame.T, v @ d
-    lo, hi = own_flat.min(axis=0) - 1e-6, own_flat.max(axis=0) + 1e-6
-    blockers = []
-    for other in present:
-        if other == part:
-            continue
-        ov = gen.meshes[other][0]
-        flat = ov @ frame.T
-        # Only a part whose shadow on the plane normal to d meets ours and that lies ahead can block.
-        if np.any(flat.min(axis=0) > hi) or np.any(flat.max(axis=0) < lo) or (ov @ d).max() <= own_along.min() + 1e-9:
-            continue
-        if cache.hits(cache.points(part), d, other) or cache.hits(cache.points(other), -d, part):
-            blockers.append(other)
-            if first:
-                break
-    return blockers
+    world = world or CollisionWorld(gen.assembly(), seed=gen.seed)
+    return list(world.sweep(part, direction, present, stop_at_first=first).blockers)
 
 
 def _check_sequence(gen: Generated, report: CheckReport) -> None:
     rng = np.random.default_rng(gen.seed)
-    cache = _SweepCache(gen, rng)
+    world = CollisionWorld(gen.assembly(), seed=gen.seed)
     present = list(gen.names)
     for k, step in enumerate(gen.sequence):
         present.remove(step.part)
-        blockers = sweep_blockers(gen, step.part, step.direction, present, cache=cache)
+        blockers = sweep_blockers(gen, step.part, step.direction, present, world=world)
         if blockers:
             report.blocked_steps.append((k, step.part, blockers))
     if gen.translational:
@@ -255,7 +182,7 @@ def _check_sequence(gen: Generated, report: CheckReport) -> None:
     directions = _test_directions(rng)
     for part in gen.remaining:
         for d in directions:
-            if not sweep_blockers(gen, part, d, present, cache=cache, first=True):
+            if not sweep_blockers(gen, part, d, present, world=world, first=True):
                 report.free_remaining.append(part)
                 break
 
