@@ -66,3 +66,26 @@ def test_a_ray_along_a_face_grazes_it_and_does_not_enter():
     facing = entering_hits(scene, offset, np.array([[-1.0, 0.0, 0.0]]), origins, direction, np.inf, 1e-9)
     grazing = entering_hits(scene, offset, np.array([[-1e-13, 1.0, 0.0]]), origins, direction, np.inf, 1e-9)
     assert facing.tolist() == [True] and grazing.tolist() == [False]
+
+
+def test_a_rod_inside_a_cups_sweep_blocks_it_at_the_smallest_contact_tolerance():
+    """Regression (found when the blocking graphs moved onto this kernel): a rod standing in
+    a cup's cavity, end against its bottom, lies wholly inside the swept volume of the cup
+    moved towards it, so only the probe ray decides. The probe started on the rod's end,
+    a contact tolerance from the cup, and at a tolerance of 1e-7 of the assembly that hit
+    did not count: the cup passed through the rod."""
+    from dataclasses import replace
+
+    from glare.model import Assembly, Part
+    from glare.tolerances import TOLERANCES
+
+    cup = trimesh.creation.box((20.0, 20.0, 20.0)).difference(
+        trimesh.creation.cylinder(radius=6.0, height=20.0, sections=48).apply_translation((0, 0, 10.0)),
+        engine="manifold")
+    rod = trimesh.creation.cylinder(radius=3.0, height=30.0, sections=48).apply_translation((0, 0, 15.0))
+    assembly = Assembly("cup", (Part("cup", cup.vertices, cup.faces), Part("rod", rod.vertices, rod.faces)))
+    tiny = 1e-7 * assembly.diagonal
+    for contact in (tiny, TOLERANCES.contact):
+        world = CollisionWorld(assembly, tolerances=replace(TOLERANCES, contact=contact))
+        assert world.sweep("cup", (0, 0, 1), ["rod"]).blockers == ("rod",), contact
+        assert world.sweep("rod", (0, 0, 1), ["cup"]).free, contact

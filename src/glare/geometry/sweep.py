@@ -434,8 +434,11 @@ class CollisionWorld:
         if moving is not None:
             if coal.collide(moving, identity, fixed, identity, coal.CollisionRequest(), coal.CollisionResult()):
                 return True
-        # The other part can lie wholly inside the swept volume without touching its boundary.
-        probe = self.bodies[other].samples[:1]
+        # The other part can lie wholly inside the swept volume without touching its boundary;
+        # then a ray from any of its points enters `part`. The point furthest along d: one
+        # at a face `part` touches would meet it within the numerical zero and not count.
+        samples = self.bodies[other].samples
+        probe = samples[np.argmax(samples @ d)][None]
         return self._rays_enter(other, part, -d, end, origins=probe)
 
     def _rays_enter(self, part: str, other: str, d: np.ndarray, end: float, origins=None) -> bool:

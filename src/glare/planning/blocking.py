@@ -1,17 +1,11 @@
 """Directional blocking graphs (NDBG) in FreeCAD-APLAN's node-link format, and their scores.
 
 For a direction d, part A blocks part B (link ``A -> B``) when A, translated along d over
-the whole extent of the assembly, penetrates B beyond a contact tolerance. Touching and
-sliding contact does not block.
-
-How: surface samples of every part (area-weighted points plus the vertices) are moved
-`tolerance` inside their part along the inward normal, then cast as rays along +d and -d
-through the whole assembly with embree, keeping every hit. On a closed mesh the hits of
-one ray on one part alternate entry and exit, so the length of the ray inside part B
-between ``tolerance`` and the sweep length is exact; A blocks B along +d when a ray from A
-along +d, or from B along -d, spends more than `tolerance` inside the other part. The
-inset makes zero-clearance sliding fits (a cartridge in a pen body) free even when the
-tessellated hole is a little smaller than the shaft.
+the whole extent of the assembly, collides with B. The judge is the planner's own swept
+collision (:class:`glare.geometry.sweep.CollisionWorld`) with its contact tolerance set to
+`tolerance`: touching and sliding contact does not block, nor does new penetration within
+two facetted cylinders' chord error (a pin in its bushing), nor a fastener modelled at
+nominal size leaving its hole along the axis. So a graph says what the planner will find.
 
 Examples
 --------
@@ -28,21 +22,20 @@ Examples
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-import trimesh
-from trimesh.ray.ray_pyembree import RayMeshIntersector
 
 from ..errors import InputError
+from ..geometry.sweep import CollisionWorld
 from ..io.atomic import atomic_write_text as write_text
 from ..io.atomic import read_json
 from ..model.assembly import Assembly
 from ..tolerances import TOLERANCES, Tolerances
 
 __all__ = [
-    "AXES", "BlockingGraph", "blocking_graphs", "penetration_matrix", "write_blocking_graphs",
+    "AXES", "BlockingGraph", "blocking_graphs", "write_blocking_graphs",
     "read_blocking_graph", "read_directions", "score_blocking", "default_tolerance",
 ]
 
@@ -65,18 +58,15 @@ class BlockingGraph:
     direction : (3,) float tuple
     nodes : tuple of str
     links : tuple of (str, str)
-        ``(a, b)``: a moving along `direction` penetrates b.
-    depth : dict of (str, str) to float
-        For each link, the longest travel (model units) a sample of the moving part
-        spends inside the other: near `tolerance` means a tolerance-level overlap.
+        ``(a, b)``: a moving along `direction` collides with b.
     tolerance : float
+        The contact tolerance the graph was computed with (model units).
     """
 
     name: str
     direction: tuple[float, float, float]
     nodes: tuple[str, ...]
     links: tuple[tuple[str, str], ...]
-    depth: dict = field(default_factory=dict)
     tolerance: float = 0.0
 
     def to_node_link(self) -> dict:
@@ -85,8 +75,7 @@ class BlockingGraph:
             "directed": True, "multigraph": False,
             "graph": {"direction": list(self.direction), "tolerance": self.tolerance},
             "nodes": [{"name": n} for n in self.nodes],
-            "links": [{"source": a, "target": b, "depth": round(float(self.depth.get((a, b), 0.0)), 6)}
-                      for a, b in self.links],
+            "links": [{"source": a, "target": b} for a, b in self.links],
         }
 
 
@@ -98,101 +87,6 @@ def default_tolerance(assembly: Assembly, tolerances: Tolerances = TOLERANCES) -
     about that much, which is not a block.
     """
     return max(tolerances.contact, 1e-4 * assembly.diagonal)
-
-
-def _samples(mesh: trimesh.Trimesh, count: int, inset: float, seed: int) -> np.ndarray:
-    """(n, 3) float: area samples and vertices moved `inset` into the part."""
-    normals = mesh.face_normals
-    if mesh.is_volume and mesh.volume < 0:
-        normals = -normals  # inverted winding: trimesh's normals point inside
-    points, faces = trimesh.sample.sample_surface(mesh, count, seed=seed)
-    vertex_normals = np.zeros_like(mesh.vertices)
-    np.add.at(vertex_normals, mesh.faces.reshape(-1), np.repeat(normals * mesh.area_faces[:, None], 3, axis=0))
-    norm = np.linalg.norm(vertex_normals, axis=1, keepdims=True)
-    vertex_normals = np.divide(vertex_normals, norm, out=np.zeros_like(vertex_normals), where=norm > 0)
-    inset_points = np.concatenate([points - normals[faces] * inset, mesh.vertices - vertex_normals * inset])
-    return inset_points
-
-
-def _inside_lengths(origins, owner_of_origin, direction, intersector, tri_owner, n_parts, start, stop):
-    """(n_parts, n_parts) float: longest length of a ray from part i inside part j within [start, stop]."""
-    rays = np.repeat(np.asarray(direction, dtype=np.float64)[None], len(origins), axis=0)
-    tri, ray, locations = intersector.intersects_id(origins, rays, multiple_hits=True, return_locations=True)
-    out = np.zeros((n_parts, n_parts))
-    if len(tri) == 0:
-        return out
-    target = tri_owner[tri]
-    source = owner_of_origin[ray]
-    t = np.einsum("ij,j->i", locations - origins[ray], direction)
-    keep = target != source
-    ray, target, t, source = ray[keep], target[keep], t[keep], source[keep]
-    if len(ray) == 0:
-        return out
-    order = np.lexsort((t, target, ray))
-    ray, target, t, source = ray[order], target[order], t[order], source[order]
-    key = ray.astype(np.int64) * n_parts + target
-    new_group = np.ones(len(key), dtype=bool)
-    new_group[1:] = key[1:] != key[:-1]
-    group = np.cumsum(new_group) - 1
-    starts = np.flatnonzero(new_group)
-    sizes = np.diff(np.append(starts, len(key)))
-    position = np.arange(len(key)) - starts[group]
-    # Odd number of crossings: the ray starts inside that (closed) part, so hit 0 is an exit.
-    starts_inside = (sizes[group] % 2) == 1
-    is_exit = np.where(starts_inside, position % 2 == 0, position % 2 == 1)
-    previous = np.where(position > 0, np.roll(t, 1), 0.0)
-    segment = np.clip(np.minimum(t, stop) - np.maximum(previous, start), 0.0, None)
-    inside = np.where(is_exit, segment, 0.0)
-    per_group = np.zeros(len(starts))
-    np.add.at(per_group, group, inside)
-    g_source, g_target = source[starts], target[starts]
-    np.maximum.at(out, (g_source, g_target), per_group)
-    return out
-
-
-def penetration_matrix(assembly: Assembly, direction, *, tolerance: float, samples: int = 4000, seed: int = 0,
-                       _cache: dict | None = None) -> np.ndarray:
-    """(n, n) float: how far part i, moved along `direction`, travels inside part j.
-
-    Parameters
-    ----------
-    direction : (3,) float
-        Unit, world frame.
-    tolerance : float
-        Inset of the samples and start of the measured travel (model units).
-    samples : int
-        Area samples per part (plus its vertices); scaled down for small parts, at least 400.
-
-    Returns
-    -------
-    (n, n) float
-        Entry (i, j) is the longest sweep length, in model units, that a sample spends
-        inside the other part, from either side (i's samples along +d in j, j's along -d
-        in i). ``> tolerance`` is a block.
-    """
-    d = np.asarray(direction, dtype=np.float64).reshape(3)
-    d = d / np.linalg.norm(d)
-    cache = {} if _cache is None else _cache
-    if "scene" not in cache:
-        meshes = [p.mesh for p in assembly.parts]
-        combined = trimesh.util.concatenate(meshes)
-        cache["scene"] = RayMeshIntersector(combined)
-        cache["tri_owner"] = np.repeat(np.arange(len(meshes)), [len(m.faces) for m in meshes])
-        areas = np.array([m.area for m in meshes])
-        counts = np.maximum(400, np.round(samples * np.sqrt(areas / max(areas.max(), 1e-12)))).astype(int)
-        points = [_samples(m, int(c), tolerance, seed + i) for i, (m, c) in enumerate(zip(meshes, counts))]
-        cache["origins"] = np.concatenate(points)
-        cache["owner"] = np.repeat(np.arange(len(meshes)), [len(p) for p in points])
-        cache["vertices"] = np.concatenate([p.vertices for p in assembly.parts])
-    n = len(assembly)
-    extent = cache["vertices"] @ d
-    stop = float(extent.max() - extent.min()) + 2 * tolerance
-    forward = _inside_lengths(cache["origins"], cache["owner"], d, cache["scene"], cache["tri_owner"], n,
-                              tolerance, stop)
-    backward = _inside_lengths(cache["origins"], cache["owner"], -d, cache["scene"], cache["tri_owner"], n,
-                               tolerance, stop)
-    # i moving +d into j, or j moving -d into i (the same relative motion).
-    return np.maximum(forward, backward.T)
 
 
 def _directions(directions) -> dict[str, tuple[float, float, float]]:
@@ -211,8 +105,8 @@ def _directions(directions) -> dict[str, tuple[float, float, float]]:
     return out
 
 
-def blocking_graphs(assembly: Assembly, directions=None, *, tolerance: float | None = None, samples: int = 4000,
-                    seed: int = 0) -> dict[str, BlockingGraph]:
+def blocking_graphs(assembly: Assembly, directions=None, *, tolerance: float | None = None, seed: int = 0,
+                    progress=None) -> dict[str, BlockingGraph]:
     """Directional blocking graphs of `assembly`.
 
     Parameters
@@ -221,8 +115,10 @@ def blocking_graphs(assembly: Assembly, directions=None, *, tolerance: float | N
         None: the six axes (``POS_X`` ... ``NEG_Z``). A list is named ``DIR_00`` ...
     tolerance : float or None
         Contact tolerance in model units (default :func:`default_tolerance`).
-    samples : int
-        Surface samples per part (see :func:`penetration_matrix`).
+    seed : int
+        Seeds the sweep's surface samples.
+    progress : callable or None
+        ``progress(done, total, label)`` after each direction.
 
     Returns
     -------
@@ -231,15 +127,16 @@ def blocking_graphs(assembly: Assembly, directions=None, *, tolerance: float | N
     tol = default_tolerance(assembly) if tolerance is None else float(tolerance)
     if not tol > 0:
         raise InputError(f"blocking tolerance must be positive, got {tolerance}")
+    world = CollisionWorld(assembly, tolerances=replace(TOLERANCES, contact=tol), seed=seed)
     names = assembly.names
-    cache: dict = {}
+    order = {n: k for k, n in enumerate(names)}
+    wanted = _directions(directions)
     out = {}
-    for name, d in _directions(directions).items():
-        depth = penetration_matrix(assembly, d, tolerance=tol, samples=samples, seed=seed, _cache=cache)
-        i, j = np.nonzero(depth > tol)
-        links = tuple((names[a], names[b]) for a, b in zip(i, j) if a != b)
-        out[name] = BlockingGraph(name, d, tuple(names), links,
-                                  {(names[a], names[b]): float(depth[a, b]) for a, b in zip(i, j) if a != b}, tol)
+    for k, (name, d) in enumerate(wanted.items()):
+        links = [(a, b) for a in names for b in sorted(world.sweep(a, d, names).blockers, key=order.get)]
+        out[name] = BlockingGraph(name, d, tuple(names), tuple(links), tol)
+        if progress is not None:
+            progress(k + 1, len(wanted), name)
     return out
 
 
@@ -292,7 +189,7 @@ def score_blocking(graphs: dict[str, BlockingGraph], truth_dir, assembly: Assemb
     -------
     dict
         ``{"directions": {NAME: {precision, recall, tp, predicted, truth, missing,
-        extra}}, "all": {...}, "differences": [{direction, link, kind, depth,
+        extra}}, "all": {...}, "differences": [{direction, link, kind,
         tolerance_sensitive}], "sensitive": [{direction, link, in_truth, at_small,
         at_large}]}``; ``missing`` are true links we lack, ``extra`` ours that the truth
         lacks.
@@ -324,13 +221,11 @@ def score_blocking(graphs: dict[str, BlockingGraph], truth_dir, assembly: Assemb
         tp_all, pred_all, true_all = tp_all + tp, pred_all + len(ours), true_all + len(truth)
         for kind, links in (("missing", missing), ("extra", extra)):
             for link in links:
-                entry = {"direction": name, "link": list(link), "kind": kind,
-                         "depth": graph.depth.get(link, 0.0)}
+                entry = {"direction": name, "link": list(link), "kind": kind}
                 if check and "lo" in check:
                     lo_has = link in set(check["lo"][name].links)
                     hi_has = link in set(check["hi"][name].links)
                     entry["tolerance_sensitive"] = lo_has != hi_has
-                    entry["depth_at_small_tolerance"] = check["lo"][name].depth.get(link, 0.0)
                 differences.append(entry)
     sensitive = []
     if check:

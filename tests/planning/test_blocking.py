@@ -1,4 +1,7 @@
+"""Directional blocking graphs judged by the kernel's sweep, and their scores against FreeCAD-APLAN."""
+
 import json
+from pathlib import Path
 
 import pytest
 import trimesh
@@ -6,11 +9,13 @@ import trimesh
 from glare.errors import InputError
 from glare.io import load_assembly
 from glare.model import Assembly, Part
-from glare.report.blocking import (
+from glare.planning.blocking import (
     blocking_graphs, read_blocking_graph, read_directions, score_blocking, write_blocking_graphs,
 )
 
-from .helpers_report import DATA, box_part
+from .conftest import box
+
+DATA = Path(__file__).parents[1] / "report" / "data"
 
 PENS = ["001_bourjault_pen_simple", "002_bourjault_pen_complex"]
 
@@ -26,7 +31,7 @@ def _peg_in_hole(clearance: float) -> Assembly:
 
 class TestBlockingGraphs:
     def test_stack(self):
-        low, high = box_part("low", (1, 1, 1), (0, 0, 0)), box_part("high", (1, 1, 1), (0, 0, 1))
+        low, high = box("low", (-0.5, -0.5, -0.5), (0.5, 0.5, 0.5)), box("high", (-0.5, -0.5, 0.5), (0.5, 0.5, 1.5))
         graphs = blocking_graphs(Assembly("stack", (low, high)))
         assert graphs["POS_Z"].links == (("low", "high"),)
         assert graphs["NEG_Z"].links == (("high", "low"),)
@@ -40,7 +45,7 @@ class TestBlockingGraphs:
         assert set(graphs["POS_X"].links) == {("peg", "plate"), ("plate", "peg")}
 
     def test_custom_directions_and_bad_ones(self, tmp_path):
-        low, high = box_part("low", (1, 1, 1), (0, 0, 0)), box_part("high", (1, 1, 1), (0, 0, 1))
+        low, high = box("low", (-0.5, -0.5, -0.5), (0.5, 0.5, 0.5)), box("high", (-0.5, -0.5, 0.5), (0.5, 0.5, 1.5))
         path = tmp_path / "dirs.json"
         path.write_text(json.dumps({"up_tilted": [0.2, 0, 1]}))
         graphs = blocking_graphs(Assembly("stack", (low, high)), read_directions(path))
@@ -50,7 +55,7 @@ class TestBlockingGraphs:
             read_directions(path)
 
     def test_file_round_trip(self, tmp_path):
-        low, high = box_part("low", (1, 1, 1), (0, 0, 0)), box_part("high", (1, 1, 1), (0, 0, 1))
+        low, high = box("low", (-0.5, -0.5, -0.5), (0.5, 0.5, 0.5)), box("high", (-0.5, -0.5, 0.5), (0.5, 0.5, 1.5))
         graphs = blocking_graphs(Assembly("stack", (low, high)))
         write_blocking_graphs(graphs, tmp_path)
         assert sorted(p.name for p in tmp_path.iterdir())[0] == "GeomConstraints_NEG_X.json"
@@ -65,11 +70,9 @@ def test_pens_match_freecad_aplan_ground_truth(pen):
     assembly = load_assembly(folder / "meshes")
     scores = score_blocking(blocking_graphs(assembly), folder / "ground_truth", assembly)
     assert set(scores["directions"]) == {"POS_X", "POS_Y", "POS_Z"}
-    # Every difference from the published graphs must be a documented sliding fit.
-    assert all(d["tolerance_sensitive"] for d in scores["differences"]), scores["differences"]
     assert scores["all"]["recall"] == 1.0 and scores["all"]["precision"] == 1.0
-    # The button slides out of the pen body along +x: below the tessellation sag of the
-    # two cylinders it "blocks", above it it does not, and the truth has no such link.
-    sensitive = {(d["direction"], tuple(d["link"])) for d in scores["sensitive"]}
-    assert ("POS_X", ("button_001", "body_001")) in sensitive
-    assert all(not d["in_truth"] for d in scores["sensitive"])
+    # No verdict depends on the contact tolerance, from a thousandth to ten times the default:
+    # the button sliding out of the pen body along +x, whose two facetted cylinders overlap
+    # by their sag, is free at every tolerance (the sweep allows the chord error), and the
+    # head that butts against the cartridge blocks it at every tolerance.
+    assert scores["sensitive"] == [] and scores["differences"] == []
