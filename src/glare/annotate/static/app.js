@@ -6,6 +6,9 @@ import { OrbitControls } from './vendor/OrbitControls.js';
 const COLORS = { congruent: 0x2f6fdf, concentric: 0x10a5a0, screwed: 0x2e9d3a };
 const UNCERTAIN = 0xf08c00;
 const PICKED = 0xffd21f;
+const HOVERED = 0xfff3a8;     // the face under the cursor
+const SELECTED = 0xffb347;    // the selected part's tint and outline
+const OUTLINE = 0x1d2430;     // the outline of the part under the cursor
 const PALETTE = [0xb9c3cf, 0xd8c8b0, 0xc3d3c0, 0xcfc0d6, 0xbfd3df, 0xe0d0c8, 0xc8c8b8, 0xd0d8e8];
 const $ = (id) => document.getElementById(id);
 
@@ -17,7 +20,17 @@ const app = {
   selectedPart: null,
   pick: null,           // null | {stage: 'a'|'b', a: {part, face}}
   review: null,         // null | {queue: [ids], pos}
+  hover: null,          // null | {part, face} under the cursor
+  step: { pos: 0, anim: null, of: new Map() },  // plan step-through: parts removed so far (fractional while moving)
+  closedGroups: new Set(),  // sub-assemblies folded in the part tree
   busy: false,
+};
+// Plain words first, the paper's term in the tooltip.
+const TYPE_WORDS = { congruent: 'faces touch', concentric: 'on one axis', screwed: 'screwed' };
+const TYPE_TIPS = {
+  congruent: 'congruent: two flat faces in contact; the part leaves away from the face',
+  concentric: 'concentric: a shaft in a bore; the part slides along the axis',
+  screwed: 'screwed: a thread that grips; the part twists out along the axis',
 };
 // Timings are milliseconds since navigation start (performance.now()), for bench/annotate_load.py.
 window.glare = { ready: false, timing: { script_ms: performance.now() }, app };
@@ -32,21 +45,38 @@ async function api(route, body) {
   if (!res.ok) {
     const err = new Error(data.error || `HTTP ${res.status}`);
     err.status = res.status;
+    err.data = data;
     throw err;
   }
   return data;
 }
 
-function showError(err) {
-  if (err.status === 409) {
-    const banner = $('banner');
-    banner.hidden = false;
-    banner.innerHTML = '';
-    banner.append(text('b', 'Not applied: '), document.createTextNode(err.message + ' '));
-    const reload = button('Reload', () => location.reload());
-    banner.append(reload);
-  }
+function showBanner(kind, title, detail, buttons) {
+  const banner = $('banner');
+  banner.hidden = false;
+  banner.dataset.kind = kind;
+  banner.innerHTML = '';
+  banner.append(text('b', title + ' '), document.createTextNode(detail));
+  const row = document.createElement('div');
+  row.append(...buttons);
+  banner.append(row);
+}
+
+function hideBanner(kind) {
+  if ($('banner').dataset.kind === kind) { $('banner').hidden = true; $('banner').dataset.kind = ''; }
+}
+
+async function showError(err) {
   message(err.message, true);
+  if (err.status !== 409) return;
+  if (err.data && err.data.stale_session) {
+    // A tab from an earlier server (perhaps on another file): reloading shows what this one edits.
+    showBanner('session', 'Not applied: this page is out of date.', err.message, [button('Reload the page', () => location.reload())]);
+    return;
+  }
+  const now = await api('/api/state').catch(() => null);
+  if (now && now.token === app.state.token && now.disk_changed) { setState(now); return; }  // the conflict banner says what to do
+  showBanner('version', 'Not applied:', err.message, [button('Reload', () => location.reload())]);
 }
 
 function message(msg, isError = false) {
@@ -106,7 +136,22 @@ function render() {
     frameQueued = false;
     sun.position.copy(camera.position);
     renderer.render(scene3, camera);
+    updateLabels();
   });
+}
+
+function updateLabels() {
+  const layer = $('labels-layer');
+  layer.hidden = !$('labels').checked;
+  if (layer.hidden) return;
+  const w = canvas.clientWidth, h = canvas.clientHeight;
+  const v = new THREE.Vector3();
+  for (const p of app.parts.values()) {
+    v.fromArray(p.info.centroid).add(p.offset).project(camera);
+    const off = p.hidden || v.z < -1 || v.z > 1;
+    p.label.style.display = off ? 'none' : '';
+    if (!off) p.label.style.transform = `translate(${((v.x + 1) / 2) * w}px, ${((1 - v.y) / 2) * h}px) translate(-50%, -50%)`;
+  }
 }
 
 function buildParts(index, buffer) {
@@ -133,9 +178,15 @@ function buildParts(index, buffer) {
     const mesh = new THREE.Mesh(geom, mat);
     mesh.userData.part = p.name;
     partGroup.add(mesh);
+    const label = text('div', p.name, 'label3d');
+    label.dataset.label = p.name;
+    $('labels-layer').append(label);
     app.parts.set(p.name, { mesh, faceIds, base: new THREE.Color(PALETTE[i % PALETTE.length]), offset: new THREE.Vector3(),
-      hidden: false, transparent: false, info: p, faces: new Map(p.faces.map((f) => [f.index, f])) });
+      explode: new THREE.Vector3(), hidden: false, transparent: false, removed: false, outline: null, label,
+      info: p, faces: new Map(p.faces.map((f) => [f.index, f])) });
   });
+  // Labels on by default where they stay readable.
+  $('labels').checked = index.parts.length <= 40;
   const [lo, hi] = index.bounds;
   const a = new THREE.Vector3(...lo), b = new THREE.Vector3(...hi);
   sceneCenter = a.clone().add(b).multiplyScalar(0.5);
@@ -152,6 +203,16 @@ function frame(center, size, from) {
   render();
 }
 
+function fitView() {
+  // Only what is shown: after isolating, the view closes in on the isolated parts.
+  const box = new THREE.Box3();
+  for (const p of app.parts.values()) if (!p.hidden) box.expandByObject(p.mesh);
+  if (box.isEmpty()) return;
+  const size = Math.max(box.getSize(new THREE.Vector3()).length(), sceneSize / 1000);
+  const from = camera.position.clone().sub(controls.target);
+  frame(box.getCenter(new THREE.Vector3()), size, from.lengthSq() > 0 ? from : new THREE.Vector3(1, -1.4, 0.9));
+}
+
 function facesOfSelected(partName) {
   // face id -> colour for the selected relation's faces on this part
   const out = new Map();
@@ -162,6 +223,7 @@ function facesOfSelected(partName) {
   }
   if (app.pick && app.pick.a && app.pick.a.part === partName) out.set(app.pick.a.face, new THREE.Color(PICKED));
   if (app.pick && app.pick.b && app.pick.b.part === partName) out.set(app.pick.b.face, new THREE.Color(PICKED));
+  if (app.hover && app.hover.part === partName && !out.has(app.hover.face)) out.set(app.hover.face, new THREE.Color(HOVERED));
   return out;
 }
 
@@ -171,7 +233,7 @@ function paintPart(name) {
   let base = p.base.clone();
   if (failure && failure.unremoved.some((u) => u.part === name)) base = new THREE.Color(0xe07070);
   else if (failure && failure.unremoved.some((u) => u.blockers.includes(name))) base = new THREE.Color(0xf0b060);
-  if (app.selectedPart === name) base.lerp(new THREE.Color(0xffffff), 0.35);
+  if (app.selectedPart === name) base.lerp(new THREE.Color(SELECTED), 0.6);
   const special = facesOfSelected(name);
   const colors = p.mesh.geometry.attributes.color;
   const arr = colors.array;
@@ -180,22 +242,54 @@ function paintPart(name) {
     for (let k = 0; k < 3; k++) { arr[9 * t + 3 * k] = c.r; arr[9 * t + 3 * k + 1] = c.g; arr[9 * t + 3 * k + 2] = c.b; }
   }
   colors.needsUpdate = true;
+  setAlpha(p);
+  updateOutline(name);
+}
+
+function setAlpha(p) {
   const opacity = Number($('opacity').value) / 100;
-  const alpha = p.transparent ? Math.min(opacity, 0.25) : opacity;
+  // x-rayed parts, and parts the step-through has taken out, stay faint so the rest shows.
+  const alpha = p.transparent || p.removed ? Math.min(opacity, 0.25) : opacity;
   p.mesh.material.transparent = alpha < 1;
   p.mesh.material.opacity = alpha;
   p.mesh.material.depthWrite = alpha >= 1;
   p.mesh.visible = !p.hidden;
 }
 
+function updateOutline(name) {
+  const p = app.parts.get(name);
+  const selected = app.selectedPart === name, hovered = !!app.hover && app.hover.part === name;
+  p.label.classList.toggle('selected', selected);
+  if (!selected && !hovered) { if (p.outline) p.outline.visible = false; return; }
+  if (!p.outline) {
+    // Built on first use: the feature edges (faces meeting at more than 30°) of the part.
+    p.outline = new THREE.LineSegments(new THREE.EdgesGeometry(p.mesh.geometry, 30),
+      new THREE.LineBasicMaterial({ transparent: true, opacity: 0.9, depthTest: false }));
+    p.outline.renderOrder = 5;
+    p.outline.raycast = () => {};
+    p.mesh.add(p.outline);
+  }
+  p.outline.material.color.setHex(selected ? SELECTED : OUTLINE);
+  p.outline.visible = !p.hidden;
+}
+
 function paintAll() { for (const name of app.parts.keys()) paintPart(name); render(); }
 
-function applyExplode() {
+// Where each part is drawn: its exploded-view offset plus how far the step-through moved it out.
+function placeParts() {
   const k = Number($('explode').value) / 100 * 1.5;
-  for (const p of app.parts.values()) {
-    const c = new THREE.Vector3(...p.info.centroid);
-    p.offset.copy(c.sub(sceneCenter).multiplyScalar(k));
+  const v = new THREE.Vector3();
+  for (const [name, p] of app.parts) {
+    p.explode.fromArray(p.info.centroid).sub(sceneCenter).multiplyScalar(k);
+    const s = app.step.of.get(name);
+    const t = s ? Math.min(Math.max(app.step.pos - s.order, 0), 1) : 0;
+    // Out by the plan's travel plus a margin, so the part is clearly clear of the rest.
+    v.fromArray(s ? s.direction : [0, 0, 0]).multiplyScalar(t * ((s && s.distance > 0 ? s.distance : 0) + sceneSize * 0.3));
+    p.offset.copy(p.explode).add(v);
     p.mesh.position.copy(p.offset);
+    const removed = t >= 1;
+    if (removed !== p.removed) { p.removed = removed; setAlpha(p); }
+    p.label.classList.toggle('moving', t > 0 && t < 1);
   }
   drawRelations();
 }
@@ -273,8 +367,23 @@ canvas.addEventListener('pointerup', (e) => {
 canvas.addEventListener('pointermove', (e) => {
   if (e.buttons) return;
   const hit = hitAt(e.clientX, e.clientY);
+  setHover(hit);
   if (!app.pick) setStatus(hit ? describeHit(hit) : '');
 });
+canvas.addEventListener('pointerleave', () => setHover(null));
+
+function setHover(hit) {
+  const was = app.hover;
+  if ((was && hit && was.part === hit.part && was.face === hit.face) || (!was && !hit)) return;
+  app.hover = hit ? { part: hit.part, face: hit.face } : null;
+  for (const name of new Set([was && was.part, hit && hit.part])) {
+    if (!name) continue;
+    paintPart(name);
+    const row = document.querySelector(`#parts [data-part="${CSS.escape(name)}"]`);
+    if (row) row.classList.toggle('hovered', !!hit && hit.part === name);
+  }
+  render();
+}
 
 function hitAt(x, y) {
   const rect = canvas.getBoundingClientRect();
@@ -291,7 +400,7 @@ function hitAt(x, y) {
 
 function describeHit(hit) {
   const f = app.parts.get(hit.part).faces.get(hit.face);
-  const kind = f ? `${f.surface}${f.radius ? ' r=' + f.radius.toFixed(2) : ''}` : 'no face data';
+  const kind = f ? `${f.surface}${f.radius ? ' r=' + f.radius.toFixed(2) : ''}${f.helical ? ', modelled thread' : ''}` : 'no face data';
   return `${hit.part} · face ${hit.face} (${kind})`;
 }
 
@@ -343,8 +452,15 @@ async function propose() {
   try {
     const prop = await api('/api/propose', req);
     const r = prop.relation;
-    box.append(text('div', `Proposed: ${r.type} between ${r.parts[0]} and ${r.parts[1]}`));
+    const head = text('div', `Proposed: ${r.type} between ${r.parts[0]} and ${r.parts[1]}`);
+    head.title = TYPE_TIPS[r.type];
+    box.append(head);
     box.append(text('div', prop.notes.join(' · '), 'muted small'));
+    for (const w of prop.warnings) {
+      const warn = text('div', `⚠ ${w}`, 'warning');
+      warn.dataset.clash = w.startsWith('duplicate') ? 'duplicate' : 'contradicts';
+      box.append(warn);
+    }
     const sel = typeSelect(r.type);
     sel.id = 'proposal-type';
     const add = button('Add relation', async () => {
@@ -382,7 +498,7 @@ function typeSelect(value) {
   const sel = document.createElement('select');
   for (const t of ['congruent', 'concentric', 'screwed']) {
     const o = document.createElement('option');
-    o.value = t; o.textContent = t; o.selected = t === value;
+    o.value = t; o.textContent = t; o.selected = t === value; o.title = TYPE_TIPS[t];
     sel.append(o);
   }
   return sel;
@@ -399,15 +515,26 @@ function renderRelations() {
   if ($('sort').value === 'confidence') rels.sort((x, y) => x.confidence - y.confidence);
   if ($('only-uncertain').checked) rels = rels.filter((r) => r.uncertain && r.status === 'pending');
   if (!$('show-rejected').checked) rels = rels.filter((r) => r.status !== 'rejected');
+  const only = $('rel-part').value;
+  if (only) rels = rels.filter((r) => r.parts.includes(only));
   for (const r of rels) {
     const row = document.createElement('div');
     row.className = `rel ${r.status}` + (r.id === app.selectedRel ? ' selected' : '');
     row.dataset.rel = r.id;
     const sw = text('span', '', `swatch ${r.type}`);
+    sw.title = TYPE_TIPS[r.type];
     const desc = text('span', relLabel(r), 'desc');
-    desc.title = `${r.id}: ${relLabel(r)}, confidence ${r.confidence.toFixed(2)}, source ${r.source} (was ${r.original_source}), ${r.status}`;
+    desc.title = `${r.id}: ${TYPE_TIPS[r.type]}; confidence ${r.confidence.toFixed(2)}, source ${r.source} (was ${r.original_source}), ${r.status}`;
     desc.addEventListener('click', () => selectRelation(r.id));
     row.append(sw, desc);
+    for (const c of r.clashes) {
+      const warn = text('span', c.kind === 'duplicate' ? `duplicate of ${c.id}` : `contradicts ${c.id}`, 'badge warn clash');
+      warn.title = c.kind === 'duplicate'
+        ? `${c.id} is a ${c.type} relation on the same faces: the contact is counted twice; reject one`
+        : `${c.id} is a ${c.type} relation on the same faces: keep one type, reject or retype the other`;
+      warn.addEventListener('click', () => selectRelation(c.id));
+      row.append(warn);
+    }
     if (r.uncertain && r.status === 'pending') row.append(text('span', `check ${r.confidence.toFixed(2)}`, 'badge'));
     if (r.status === 'confirmed') row.append(text('span', '✓', 'badge ok'));
     if (r.status === 'rejected') row.append(text('span', '✗', 'badge no'));
@@ -423,36 +550,87 @@ function renderRelations() {
   }
   const c = app.state.relations.filter((r) => r.status !== 'rejected').length;
   const todo = app.state.relations.filter((r) => r.uncertain && r.status === 'pending').length;
-  $('relcount').textContent = `${c} kept, ${todo} to check`;
+  const clashing = app.state.relations.filter((r) => r.clashes.length).length;
+  $('relcount').textContent = `${c} kept, ${todo} to check` + (clashing ? `, ${clashing} on the same faces as another` : '')
+    + (only ? ` · showing ${rels.length} of ${only}` : '');
+}
+
+// The part tree: the STEP's sub-assemblies (scene index `path`), each foldable, isolable and hideable.
+function partTree() {
+  const root = { groups: new Map(), parts: [] };
+  for (const [name, p] of app.parts) {
+    let node = root;
+    for (const g of p.info.path || []) {
+      if (!node.groups.has(g)) node.groups.set(g, { groups: new Map(), parts: [] });
+      node = node.groups.get(g);
+    }
+    node.parts.push(name);
+  }
+  return root;
+}
+
+function partsUnder(node) {
+  return [...node.parts, ...[...node.groups.values()].flatMap(partsUnder)];
 }
 
 function renderParts() {
   const list = $('parts');
   list.innerHTML = '';
-  const failure = app.state.failure;
-  const threaded = new Set(app.state.threaded);
-  for (const [name, p] of app.parts) {
-    const row = document.createElement('div');
-    row.className = 'part' + (name === app.selectedPart ? ' selected' : '')
-      + (failure && failure.unremoved.some((u) => u.part === name) ? ' unremoved' : '');
-    row.dataset.part = name;
-    const label = text('span', name, 'name');
-    label.addEventListener('click', () => selectPart(name));
-    const thr = document.createElement('input');
-    thr.type = 'checkbox'; thr.className = 'threaded'; thr.checked = threaded.has(name); thr.title = 'Threaded part';
-    thr.addEventListener('change', () => edit({ op: 'threaded', part: name, value: thr.checked }));
-    const thrLabel = document.createElement('label');
-    thrLabel.className = 'small'; thrLabel.append(thr, 'thread');
-    const hide = button(p.hidden ? 'show' : 'hide', () => { p.hidden = !p.hidden; refreshView(); });
-    hide.className = 'hide';
-    const iso = button('isolate', () => isolate([name]));
-    iso.className = 'isolate';
-    const tr = button(p.transparent ? 'solid' : 'x-ray', () => { p.transparent = !p.transparent; refreshView(); });
-    tr.className = 'transp'; tr.title = 'Make this part transparent';
-    row.append(label, thrLabel, hide, iso, tr);
-    list.append(row);
+  renderNode(partTree(), list, []);
+  $('partcount').textContent = `${app.parts.size}, ${app.state.threaded.length} threaded`;
+}
+
+function renderNode(node, container, trail) {
+  for (const [g, child] of node.groups) {
+    const key = [...trail, g].join('/');
+    const names = partsUnder(child);
+    const det = document.createElement('details');
+    det.className = 'group';
+    det.dataset.group = key;
+    det.open = !app.closedGroups.has(key);
+    det.addEventListener('toggle', () => { if (det.open) app.closedGroups.delete(key); else app.closedGroups.add(key); });
+    const sum = document.createElement('summary');
+    const allHidden = names.every((n) => app.parts.get(n).hidden);
+    const iso = button('isolate', (e) => { e.preventDefault(); isolate(names); });
+    iso.title = `Show only the ${names.length} parts of ${g}`;
+    const hide = button(allHidden ? 'show' : 'hide', (e) => {
+      e.preventDefault();
+      for (const n of names) app.parts.get(n).hidden = !allHidden;
+      refreshView();
+    });
+    sum.append(text('span', `${g} (${names.length})`, 'gname'), iso, hide);
+    det.append(sum);
+    renderNode(child, det, [...trail, g]);
+    container.append(det);
   }
-  $('partcount').textContent = `${app.parts.size}, ${threaded.size} threaded`;
+  for (const name of node.parts) container.append(partRow(name));
+}
+
+function partRow(name) {
+  const p = app.parts.get(name);
+  const failure = app.state.failure;
+  const row = document.createElement('div');
+  const unremoved = failure && failure.unremoved.some((u) => u.part === name);
+  row.className = 'part' + (name === app.selectedPart ? ' selected' : '') + (unremoved ? ' unremoved' : '')
+    + (app.hover && app.hover.part === name ? ' hovered' : '');
+  p.label.classList.toggle('unremoved', !!unremoved);
+  row.dataset.part = name;
+  const label = text('span', name, 'name');
+  label.title = (p.info.path || []).concat(name).join(' / ');
+  label.addEventListener('click', () => selectPart(name));
+  const thr = document.createElement('input');
+  thr.type = 'checkbox'; thr.className = 'threaded'; thr.checked = app.state.threaded.includes(name); thr.title = 'Threaded part';
+  thr.addEventListener('change', () => edit({ op: 'threaded', part: name, value: thr.checked }));
+  const thrLabel = document.createElement('label');
+  thrLabel.className = 'small'; thrLabel.append(thr, 'thread');
+  const hide = button(p.hidden ? 'show' : 'hide', () => { p.hidden = !p.hidden; refreshView(); });
+  hide.className = 'hide';
+  const iso = button('isolate', () => isolate([name]));
+  iso.className = 'isolate';
+  const tr = button(p.transparent ? 'solid' : 'x-ray', () => { p.transparent = !p.transparent; refreshView(); });
+  tr.className = 'transp'; tr.title = 'Make this part transparent';
+  row.append(label, thrLabel, hide, iso, tr);
+  return row;
 }
 
 function isolate(names) {
@@ -477,75 +655,172 @@ function selectRelation(id) {
   if (r && app.selectedRel) setStatus(`${relLabel(r)} · confidence ${r.confidence.toFixed(2)} · ${r.source} · ${r.status}`);
 }
 
-function renderFailure() {
+function renderHeadline() {
+  const h = app.state.headline;
+  const title = $('failure-title');
+  title.textContent = h.title;
+  title.className = h.status;
+  title.dataset.status = h.status;
+  const list = $('headline-reasons');
+  list.innerHTML = '';
   const f = app.state.failure;
-  $('failure-title').textContent = app.state.headline.title;
+  const overlaps = new Map((f ? f.deep_overlaps : []).map((o) => [o.message, o.parts]));
+  for (const reason of h.reasons) {
+    const li = text('li', reason);
+    if (overlaps.has(reason)) {
+      // Two parts in one place: the likeliest cause of a failure; show them.
+      li.className = 'link overlap';
+      li.title = 'Show the two parts';
+      li.addEventListener('click', () => isolate(overlaps.get(reason)));
+    }
+    list.append(li);
+  }
+}
+
+function renderFailure() {
+  renderHeadline();
+  const f = app.state.failure;
   $('plan-section').hidden = !f;
   const box = $('failure');
   box.innerHTML = '';
   if (!f) {
-    box.append(text('div', 'No plan loaded (glare annotate --plan FILE shows where a plan failed).', 'muted small'));
+    box.append(text('div', 'No plan loaded (glare annotate --plan FILE shows where a plan failed; Re-plan makes one).', 'muted small'));
+    renderPlan(null);
     return;
   }
-  if (f.deep_overlaps && f.deep_overlaps.length) {
-    // Design variants or broken CAD: two parts in one place. Named first, since they are the
-    // likeliest cause of a failure and the fix is to drop one (glare plan --exclude NAME).
+  for (const u of f.unremoved) {
     const div = document.createElement('div');
-    div.className = 'deep-overlaps';
-    div.append(text('div', `${f.deep_overlaps.length} pair(s) overlap deeply at rest (more than 10 % of the smaller part):`, 'small'));
-    for (const o of f.deep_overlaps) {
-      const link = text('div', o.message, 'link small');
-      link.title = 'Show the two parts';
-      link.addEventListener('click', () => isolate(o.parts));
-      div.append(link);
+    div.className = 'unremoved';
+    div.dataset.unremoved = u.part;
+    const head = text('div', '');
+    const name = text('span', u.part, 'link');
+    name.title = 'Show this part with its blockers';
+    name.addEventListener('click', () => isolate([u.part, ...u.blockers]));
+    const state = text('span', u.sdof_words, 'sdof');
+    state.title = `symbolic degree of freedom "${u.sdof}" (the paper's sdof)`;
+    head.append(name, document.createTextNode(' '), state, document.createTextNode(` — not removed: ${u.reason}`));
+    div.append(head);
+    if (u.cones.length) {
+      const table = document.createElement('table');
+      table.className = 'cones';
+      const hr = document.createElement('tr');
+      hr.append(text('th', 'directions tried'), text('th', 'blocked by'));
+      const thead = document.createElement('thead');
+      thead.append(hr);
+      table.append(thead);
+      for (const c of u.cones) {
+        const tr = document.createElement('tr');
+        const label = c.count > 1 ? `${c.label}: ${c.count} directions within ${c.spread_deg}°` : c.label;
+        const who = text('td', '');
+        if (c.blockers.length) {
+          const link = text('span', c.blockers.join(', '), 'link');
+          link.title = 'Show the part with these blockers';
+          link.addEventListener('click', () => isolate([u.part, ...c.blockers]));
+          who.append(link);
+        } else who.textContent = 'no part (ruled out by the relations)';
+        tr.append(text('td', label), who);
+        table.append(tr);
+      }
+      div.append(table);
+    }
+    if (u.relations.length) {
+      const rels = text('div', 'relations: ', 'small');
+      for (const id of u.relations) {
+        const r = app.state.relations.find((x) => x.id === id);
+        if (!r) continue;
+        const link = text('span', `${r.type} ${r.parts.join('–')}${r.status === 'rejected' ? ' (rejected)' : ''}`, 'link');
+        link.addEventListener('click', () => selectRelation(id));
+        rels.append(link, document.createTextNode(' '));
+      }
+      div.append(rels);
     }
     box.append(div);
   }
-  if (!f.success) {
-    box.append(text('div', `${f.removed.length} part(s) removed, then planning stopped; ${f.unremoved.length} part(s) not removed:`));
-    for (const u of f.unremoved) {
-      const div = document.createElement('div');
-      div.className = 'unremoved';
-      div.dataset.unremoved = u.part;
-      const head = text('div', '');
-      const name = text('span', u.part, 'link');
-      name.title = 'Show this part with its blockers';
-      name.addEventListener('click', () => isolate([u.part, ...u.blockers]));
-      head.append(name, document.createTextNode(` — ${u.reason}, state ${u.sdof}`));
-      div.append(head);
-      const table = document.createElement('table');
-      const labels = new Set([...Object.keys(u.blocked_by), ...u.tried.map((t) => t.label)]);
-      for (const label of labels) {
-        const tr = document.createElement('tr');
-        tr.append(text('td', label), text('td', (u.blocked_by[label] || []).join(', ') || 'not blocked (rejected by relations)'));
-        table.append(tr);
-      }
-      if (labels.size) div.append(text('div', 'directions tried → blocked by', 'muted small'), table);
-      if (u.relations.length) {
-        const rels = text('div', 'relations: ', 'small');
-        for (const id of u.relations) {
-          const r = app.state.relations.find((x) => x.id === id);
-          if (!r) continue;
-          const link = text('span', `${r.type} ${r.parts.join('–')}${r.status === 'rejected' ? ' (rejected)' : ''}`, 'link');
-          link.addEventListener('click', () => selectRelation(id));
-          rels.append(link, document.createTextNode(' '));
-        }
-        div.append(rels);
-      }
-      box.append(div);
-    }
-  }
+  renderPlan(f);
+}
+
+function renderPlan(f) {
+  const steps = f ? f.plan.steps : [];
+  app.step.of = new Map(steps.map((s, i) => [s.part, { order: i, direction: s.direction, distance: s.distance }]));
+  const slider = $('step');
+  slider.max = String(steps.length);
+  if (Number(slider.value) > steps.length) slider.value = String(steps.length);
+  app.step.pos = Math.min(app.step.pos, steps.length);
+  $('plan-summary').textContent = f ? (f.success ? `all ${steps.length} parts removed` : `${steps.length} removal(s), then stuck`) : '';
   const plan = $('plan');
   plan.innerHTML = '';
-  plan.append(text('div', f.success ? `Plan: all ${f.removed.length} parts removed.` : `Plan: failed after ${f.removed.length} removal(s).`));
+  if (!f) return;
   const table = document.createElement('table');
-  for (const s of f.plan.steps) {
+  const hr = document.createElement('tr');
+  for (const h of ['#', 'part', 'direction', 'travel', 'moves', 'tool']) hr.append(text('th', h));
+  const thead = document.createElement('thead');
+  thead.append(hr);
+  table.append(thead);
+  const body = document.createElement('tbody');
+  steps.forEach((s, i) => {
     const tr = document.createElement('tr');
-    tr.append(text('td', String(s.index)), text('td', s.part), text('td', s.direction.map((x) => x.toFixed(2)).join(', ')),
-      text('td', s.primitives.map((p) => p.type).join(' ')));
-    table.append(tr);
-  }
+    tr.dataset.step = String(i);
+    tr.title = 'Show the plan up to this step';
+    tr.append(text('td', String(i + 1)), text('td', s.part), text('td', directionLabel(s.direction)),
+      text('td', s.distance.toFixed(1)), text('td', s.primitives.map((p) => p.type).join(' ')), text('td', s.tool));
+    tr.addEventListener('click', () => goToStep(i + 1));
+    body.append(tr);
+  });
+  table.append(body);
   plan.append(table);
+  renderStepLabel();
+}
+
+function directionLabel(d) {
+  const axes = { '1,0,0': '+x', '-1,0,0': '-x', '0,1,0': '+y', '0,-1,0': '-y', '0,0,1': '+z', '0,0,-1': '-z' };
+  const key = d.map((x) => Math.round(x * 1e4) / 1e4).map((x) => (Object.is(x, -0) ? 0 : x)).join(',');
+  return axes[key] || `(${d.map((x) => x.toFixed(2)).join(', ')})`;
+}
+
+function renderStepLabel() {
+  const f = app.state.failure;
+  const k = Math.round(app.step.pos);
+  const steps = f ? f.plan.steps : [];
+  for (const tr of document.querySelectorAll('#plan tbody tr')) {
+    const i = Number(tr.dataset.step);
+    tr.classList.toggle('current', i === k - 1);
+    tr.classList.toggle('removed', i < k - 1);
+  }
+  if (!f) { $('step-label').textContent = ''; return; }
+  if (k === 0) { $('step-label').textContent = `assembled: drag the slider or press Play to take it apart (${steps.length} steps)`; return; }
+  const s = steps[k - 1];
+  const left = f.unremoved.length && k === steps.length ? `; then stuck: ${f.unremoved.map((u) => u.part).join(', ')}` : '';
+  $('step-label').textContent = `step ${k} of ${steps.length}: ${s.part} leaves along ${directionLabel(s.direction)}`
+    + ` (${s.primitives.map((p) => p.type).join(', ')}, ${s.tool})${left}`;
+}
+
+// Move the step-through to `k` parts removed, animating the parts on the way out (or back in).
+function goToStep(k, perStepMs = 450) {
+  const n = Number($('step').max);
+  k = Math.min(Math.max(Math.round(k), 0), n);
+  $('step').value = String(k);
+  if (app.step.anim) cancelAnimationFrame(app.step.anim.frame);
+  const from = app.step.pos;
+  const duration = Math.max(perStepMs * Math.abs(k - from), 1);
+  const t0 = performance.now();
+  return new Promise((resolve) => {
+    const tick = (now) => {
+      const u = Math.min((now - t0) / duration, 1);
+      app.step.pos = from + (k - from) * u;
+      placeParts();
+      if (u < 1) { app.step.anim = { frame: requestAnimationFrame(tick) }; return; }
+      app.step.anim = null;
+      renderStepLabel();
+      resolve();
+    };
+    app.step.anim = { frame: requestAnimationFrame(tick) };
+  });
+}
+
+async function play() {
+  const n = Number($('step').max);
+  if (app.step.pos >= n) await goToStep(0, 120);
+  await goToStep(n, 700);
 }
 
 function renderReplan() {
@@ -553,8 +828,9 @@ function renderReplan() {
   const box = $('replan-result');
   box.innerHTML = '';
   if (!r) return;
-  const div = text('div', `Re-plan (edit version ${r.version}): ${r.success ? 'every part removed' : 'still fails'}; `
-    + `validator: ${r.valid ? 'valid' : 'NOT valid'} (${r.seconds.toFixed(1)} s)`, 'verdict ' + (r.success && r.valid ? 'good' : 'bad'));
+  // The headline above has the verdict and its reasons; this line says which edits it judged.
+  const div = text('div', `Re-plan of edit version ${r.version} (${r.seconds.toFixed(1)} s): ${r.valid ? 'the validator accepts it' : 'the validator refutes it'}`
+    + (r.success ? '' : '; parts are left'), 'verdict ' + (r.success && r.valid ? 'good' : 'bad'));
   div.id = 'replan-verdict';
   div.dataset.success = String(r.success);
   div.dataset.valid = String(r.valid);
@@ -564,9 +840,31 @@ function renderReplan() {
 function renderHeader() {
   const s = app.state;
   $('file').textContent = s.file;
-  $('savestate').textContent = s.dirty ? `unsaved edits (autosaved to journal) · v${s.version}` : `saved · v${s.version}`;
+  let saved;
+  if (!s.exists) saved = s.dirty ? `new file, not saved yet · ${s.version} edit(s) in the journal` : 'new file, not saved yet';
+  else saved = s.dirty ? `unsaved edits (kept in the journal) · v${s.version}` : `saved · v${s.version}`;
+  $('savestate').textContent = saved;
   $('undo').disabled = !s.can_undo;
   $('redo').disabled = !s.can_redo;
+}
+
+function renderNotes() {
+  // What the server says until it is resolved (restored edits, a lock taken over): gone once saved.
+  const box = $('notes');
+  box.innerHTML = '';
+  for (const m of app.state.messages) box.append(text('div', m));
+}
+
+function renderConflict() {
+  const s = app.state;
+  if (!s.disk_changed) { hideBanner('conflict'); return; }
+  const name = s.file.split('/').pop();
+  const keep = button('Keep mine (overwrite; the file on disk goes to the .bak)', () => save(true));
+  keep.id = 'keep-mine';
+  const theirs = button('Load theirs (my unsaved edits go to an .orphan file)', loadTheirs);
+  theirs.id = 'load-theirs';
+  showBanner('conflict', `${name} changed on disk`, 'since this page\u2019s edits were based on it (another program or annotator saved it). '
+    + 'Nothing is lost either way.', [keep, theirs]);
 }
 
 function refreshView() {
@@ -577,12 +875,13 @@ function refreshView() {
 }
 
 function setState(state) {
-  const first = app.state === null;
   app.state = state;
-  if (first) for (const m of state.messages) message(m);
   renderHeader();
+  renderNotes();
+  renderConflict();
   renderFailure();
   renderReplan();
+  placeParts();
   refreshView();
   if (app.review) renderReview();
 }
@@ -654,27 +953,36 @@ function reviewStep(delta) {
 }
 
 // ------------------------------------------------------------------ controls
-$('save').addEventListener('click', save);
+$('save').addEventListener('click', () => save());
 $('undo').addEventListener('click', () => edit({ op: 'undo' }));
 $('redo').addEventListener('click', () => edit({ op: 'redo' }));
 $('add-relation').addEventListener('click', startPick);
 $('review').addEventListener('click', () => (app.review ? stopReview() : startReview()));
 $('show-all').addEventListener('click', () => { for (const p of app.parts.values()) { p.hidden = false; p.transparent = false; } refreshView(); });
-$('explode').addEventListener('input', applyExplode);
-$('fit').addEventListener('click', () => frame(sceneCenter, sceneSize * (1 + Number($('explode').value) / 100), new THREE.Vector3(1, -1.4, 0.9)));
+$('explode').addEventListener('input', placeParts);
+$('fit').addEventListener('click', fitView);
+$('labels').addEventListener('change', render);
 $('opacity').addEventListener('input', paintAll);
-for (const id of ['sort', 'only-uncertain', 'show-rejected']) $(id).addEventListener('change', renderRelations);
+$('step').addEventListener('input', () => goToStep(Number($('step').value)));
+$('play').addEventListener('click', play);
+for (const id of ['sort', 'only-uncertain', 'show-rejected', 'rel-part']) $(id).addEventListener('change', renderRelations);
 $('replan').addEventListener('click', async () => {
   const b = $('replan');
   b.disabled = true; b.textContent = 'Planning…';
   try { setState(await api('/api/replan', {})); } catch (err) { showError(err); } finally { b.disabled = false; b.textContent = 'Re-plan with these relations'; }
 });
 
-async function save() {
+async function save(overwrite = false) {
   try {
-    setState(await api('/api/save', { base_version: app.state.version }));
-    message(`Saved ${app.state.file} (the previous version is in ${app.state.file.split('/').pop()}.bak)`);
+    const state = await api('/api/save', { base_version: app.state.version, overwrite });
+    setState(state);
+    message(state.backup ? `Saved ${state.file} (the version it replaced is in ${state.backup.split('/').pop()})`
+      : `Saved ${state.file} (a new file: there was no earlier version to back up)`);
   } catch (err) { showError(err); }
+}
+
+async function loadTheirs() {
+  try { setState(await api('/api/load_disk', { base_version: app.state.version })); } catch (err) { showError(err); }
 }
 
 window.addEventListener('keydown', (e) => {
@@ -698,7 +1006,16 @@ window.addEventListener('keydown', (e) => {
 window.addEventListener('focus', async () => {
   if (!app.state || app.busy) return;
   const s = await api('/api/state').catch(() => null);
-  if (s && s.version !== app.state.version) { setState(s); message('Updated to the edits made in another tab.'); }
+  if (!s) return;
+  if (s.token !== app.state.token) {
+    // Another annotator now answers on this port, perhaps on another file: never mix the two.
+    showBanner('session', 'This page is out of date:', `the annotator was restarted and now edits ${s.file}.`,
+      [button('Reload the page', () => location.reload())]);
+    return;
+  }
+  const otherTab = s.version !== app.state.version;
+  if (otherTab || s.disk_changed !== app.state.disk_changed) setState(s);
+  if (otherTab) message('Updated to the edits made in another tab.');
 });
 
 // For tests and benchmarks: look at a face from outside it (from its axis, for a bore) and
@@ -742,6 +1059,11 @@ async function start() {
   app.scene = index;
   document.title = `GLARE annotator · ${index.name}`;
   buildParts(index, buffer);
+  for (const name of [...app.parts.keys()].sort()) {
+    const o = document.createElement('option');
+    o.value = name; o.textContent = name;
+    $('rel-part').append(o);
+  }
   window.glare.timing.built_ms = performance.now();
   resize();
   setState(state);
