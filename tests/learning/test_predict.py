@@ -74,3 +74,64 @@ def test_screw_shafts_are_marked_threaded():
             pair = sample_pair(assembly, [a], [b], SampleConfig(), np.random.default_rng(0), [relation])
             threaded |= _extract(assembly, pair, pair.labels, TOLERANCES)[1]
     assert threaded == set(truth.threaded)
+
+
+def _relabelled(name, a, b, mapping):
+    """Pair `a`-`b` of example `name` with its true labels mapped ({true class: predicted})."""
+    assembly, truth = examples.load(name), examples.truth(name)
+    pair = sample_pair(assembly, [a], [b], SampleConfig(), np.random.default_rng(0), truth.between(a, b))
+    labels = pair.labels.copy()
+    for old, new in mapping.items():
+        labels[pair.labels == old] = new
+    return assembly, pair, labels
+
+
+def test_congruent_labels_on_a_cylinder_make_no_plane_contact():
+    # The peg's shaft and the hole's wall called congruent: tessellation facets of the
+    # cylinders would pair into sliver contacts if points on curved faces were kept.
+    assembly, pair, labels = _relabelled("peg_in_hole", "peg", "block", {1: 0, 2: 1})
+    assert np.count_nonzero(labels == 1) > 50
+    assert relations_from_labels(assembly, pair, labels) == []
+
+
+def test_axial_labels_on_planes_make_no_axial_contact():
+    assembly, pair, labels = _relabelled("peg_in_hole", "peg", "block", {1: 2, 2: 0})
+    assert np.count_nonzero(labels == 2) > 50
+    assert relations_from_labels(assembly, pair, labels) == []
+
+
+@pytest.mark.parametrize("pair_names, said, expected", [
+    (("screw", "base"), 2, "screwed"),       # zero gap at M5: a tapped hole, whatever the network says
+    (("screw", "plate"), 3, "concentric"),   # a 0.2 mm radial clearance is no thread
+])
+def test_thread_cue_decides_the_axial_type(pair_names, said, expected):
+    true_class = 3 if expected == "screwed" else 2
+    assembly, pair, labels = _relabelled("bolted_plate", *pair_names, {true_class: said, 1: 0})
+    (relation,) = relations_from_labels(assembly, pair, labels)
+    assert relation.type.value == expected
+
+
+class TestThreadCue:
+    @staticmethod
+    def _face(radius, is_hole, helical=False):
+        from glare.model.assembly import Face
+
+        return Face(0, "cylinder", 1.0, (0, 1), np.zeros(3), np.array([0, 0, 1.0]), radius, is_hole, helical)
+
+    @pytest.mark.parametrize("shaft_r, bore_r, helical, expected", [
+        (3.0, 3.0, False, "screwed"),        # M6 in a bore of the same diameter
+        (3.0, 2.5, False, "screwed"),        # M6 in a bore at its minor diameter
+        (3.0, 3.3, False, "concentric"),     # ISO 273 clearance hole
+        (4.294, 4.294, False, None),         # a tight fit at no ISO size: the network decides
+        (4.294, 4.294, True, "screwed"),     # a modelled thread
+    ])
+    def test_cases(self, shaft_r, bore_r, helical, expected):
+        from glare.learning.predict import _thread_cue
+
+        cue = _thread_cue((self._face(bore_r, True), self._face(shaft_r, False, helical)))
+        assert (cue.value if cue is not None else None) == expected
+
+    def test_without_faces_the_network_decides(self):
+        from glare.learning.predict import _thread_cue
+
+        assert _thread_cue((None, self._face(3.0, False))) is None

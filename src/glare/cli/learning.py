@@ -1,4 +1,4 @@
-"""``glare dataset``, ``glare train``, ``glare evaluate-model``: the relation network.
+"""``glare dataset``, ``glare train``, ``glare evaluate-model``, ``glare calibrate-model``: the relation network.
 
 torch is imported only when one of these commands runs, so ``glare --help`` stays fast
 and works without the ``[learn]`` extra.
@@ -210,4 +210,55 @@ def _cmd_evaluate(args) -> int:
     out["seconds"] = time.perf_counter() - started
     if args.json:
         args.json.write_text(json.dumps(out, indent=1, default=str) + "\n", encoding="utf-8")
+    return 0
+
+
+@command
+def _add_calibrate(sub) -> None:
+    p = sub.add_parser(
+        "calibrate-model",
+        help="choose a confidence threshold per relation type on validation assemblies and store it in the model",
+        description=(
+            "Extract learned relations of the validation assemblies (the --data split's, default val) from "
+            "CORPUS, and per type keep the lowest confidence threshold whose precision still reaches "
+            "--precision (else the best F1). The thresholds are written into the checkpoint -o (default: "
+            "--model itself) and applied by `glare relations --learned`. Never calibrate on test assemblies."
+        ),
+    )
+    p.add_argument("--model", type=Path, required=True, help="checkpoint to calibrate")
+    p.add_argument("--corpus", type=Path, required=True, help="corpus folder holding the validation assemblies")
+    p.add_argument("--data", type=Path, default=None,
+                   help="dataset folder: calibrate on its --split's assemblies (default: every assembly in CORPUS)")
+    p.add_argument("--split", default="val", choices=("train", "val"), help="dataset split to use (default val)")
+    p.add_argument("--precision", type=float, default=0.9, help="precision each type must keep (default 0.9)")
+    p.add_argument("-o", "--output", type=Path, default=None, help="calibrated checkpoint (default: overwrite --model)")
+    p.add_argument("--json", type=Path, default=None, help="also write the calibration record as JSON here")
+    p.set_defaults(func=_cmd_calibrate)
+
+
+def _cmd_calibrate(args) -> int:
+    from ..learning.calibrate import calibrate_thresholds
+    from ..learning.dataset import PairDataset, corpus_folders
+    from ..learning.train import RelationSegmenter
+
+    seg = RelationSegmenter.load(args.model)
+    names = (PairDataset(args.data, args.split).assemblies if args.data is not None
+             else [f.name for f in corpus_folders(args.corpus)])
+    best = RelationSegmenter.load(args.model, best=True)
+    with _progress() as bar:
+        task = bar.add_task("calibrating", total=len(names), info="")
+        record = calibrate_thresholds(best, args.corpus, names, target_precision=args.precision,
+                                      progress=lambda done, total, name: bar.update(task, completed=done, info=name))
+    seg.thresholds_ = record["thresholds"]
+    out = seg.save(args.output or args.model, resumable=seg.optimizer_state_ is not None)
+    table = Table(title=f"thresholds on {len(names)} assemblies, target precision {args.precision:.2f}")
+    for col in ("type", "threshold", "precision", "recall", "kept", "target reached"):
+        table.add_column(col, justify="right")
+    for kind, r in record["by_type"].items():
+        table.add_row(kind, f"{r['threshold']:.3f}", f"{r['precision']:.3f}", f"{r['recall']:.3f}", str(r["kept"]),
+                      "yes" if r["reached"] else "no (best F1)")
+    console.print(table)
+    console.print(f"wrote {out}")
+    if args.json:
+        args.json.write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
     return 0

@@ -10,18 +10,31 @@ Concentric and screwed: the points labelled axial are grouped by the cylindrical
 they lie on (B-rep face, else connected point clusters with a fitted axis; this
 replaces the paper's wider normal-angle clustering, which splits a cylinder into
 angular sectors); a pair of groups is accepted when the axes align and their bounding
-boxes in the common axis frame overlap. Screwed or concentric is the class with the
-larger mean probability over both groups.
+boxes in the common axis frame overlap.
+
+Every relation is proposed by the network's labels. Cheap geometric checks of the
+faces the labelled points lie on then reject or type the proposals, where the part has
+B-rep faces (or mesh patches) to check against:
+
+- congruent points on a known curved face and axial points on a known plane are
+  dropped (otherwise a tessellated cylinder's facets pair up into dozens of sliver
+  plane contacts round a peg);
+- an axial proposal between two bores, or two shafts, is dropped;
+- screwed or concentric comes from the faces' thread evidence where there is some
+  (:func:`_thread_cue`: a helical face, a clearance gap, a zero gap at an ISO 261
+  diameter), else from the class with the larger mean probability over both groups.
 
 Each relation carries the network's confidence: the mean probability of its class over
-the points that made it.
+the points that made it (for axial relations, of either axial class, since the type
+may come from the faces). Per-type thresholds calibrated on a validation split
+(:mod:`glare.learning.calibrate`) drop the proposals below them.
 """
 
 from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +45,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..model.assembly import Assembly, Part, SurfaceType
+from ..relations.threads import ISO_METRIC_COARSE
 from ..model.relation import Region, Relation, RelationalModel, RelationSource, RelationType
 from ..tolerances import TOLERANCES, Tolerances, tolerance
 from .pairs import Pair, candidate_pairs, sample_pair
@@ -46,6 +60,7 @@ DEFAULT_MODEL = Path(__file__).parent / "weights" / "segmenter.pt"
 _CONGRUENT_ANGLE_DEG = 10.0   # normal clusters: a planar face's normals agree to well within this
 _AXIS_ANGLE_DEG = 10.0        # axes of a hole and its shaft; point-fitted axes wobble more than planes
 _MIN_POINTS = 3
+_ISO_NOMINAL = np.array(sorted(ISO_METRIC_COARSE))
 
 
 def facet_ids(part: Part) -> np.ndarray:
@@ -90,6 +105,29 @@ def _basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return u, np.cross(normal, u)
 
 
+def _known_surface(pair: Pair, parts: dict[str, Part], surface: SurfaceType) -> np.ndarray:
+    """(n,) bool: the point lies on a B-rep face (or mesh patch) of type `surface`."""
+    out = np.zeros(len(pair.points), bool)
+    for name, part in parts.items():
+        ids = [f.index for f in part.faces if f.surface is surface]
+        if ids:
+            out |= (pair.part_names == name) & np.isin(pair.face_ids, ids)
+    return out
+
+
+def _unknown_or(pair: Pair, parts: dict[str, Part], surfaces: tuple[SurfaceType, ...]) -> np.ndarray:
+    """(n,) bool: the point's face is of one of `surfaces`, or its face type is unknown."""
+    known = np.zeros(len(pair.points), bool)
+    for name, part in parts.items():
+        ids = [f.index for f in part.faces]
+        if ids:
+            known |= (pair.part_names == name) & np.isin(pair.face_ids, ids)
+    fits = np.zeros(len(pair.points), bool)
+    for surface in surfaces:
+        fits |= _known_surface(pair, parts, surface)
+    return ~known | fits
+
+
 def _plane_groups(pair: Pair, mask: np.ndarray, side: int, facets: dict[str, np.ndarray]) -> list[dict]:
     """Congruent-labelled points of one side, clustered by normal, split by planar face."""
     rows = np.flatnonzero(mask & (pair.side == side))
@@ -126,7 +164,10 @@ def _facet_outline(part: Part, facets: np.ndarray, facet: int, u: np.ndarray, v:
 def _congruent(pair: Pair, probs: np.ndarray, labels: np.ndarray, plane_tol: float, facets,
                parts: dict[str, Part]) -> list[Relation]:
     """Pairs of opposing planar groups whose faces' projections overlap."""
-    mask = labels == 1
+    # A plane contact lies on planes: points the network calls congruent on a known
+    # cylinder, cone or free-form face are dropped (a tessellated cylinder's facets would
+    # otherwise pair up into dozens of sliver contacts round a peg).
+    mask = (labels == 1) & _unknown_or(pair, parts, (SurfaceType.PLANE,))
     groups = [_plane_groups(pair, mask, s, facets) for s in (0, 1)]
     found = []
     for ga in groups[0]:
@@ -250,7 +291,10 @@ def _axial(pair: Pair, probs: np.ndarray, labels: np.ndarray, axis_tol: float, p
     """Axial relations: connected groups of axial points spanning both sides, one
     cylinder fitted per group (a hole and its shaft share the axis), refined by the
     B-rep cylinder faces where the points lie on them."""
-    rows = np.flatnonzero((labels == 2) | (labels == 3))
+    # An axial contact lies on surfaces of revolution: points on known planes are dropped
+    # (a washer's or a nut's flat faces near the bore would pull the fitted axis sideways).
+    on_revolution = _unknown_or(pair, parts, (SurfaceType.CYLINDER, SurfaceType.CONE))
+    rows = np.flatnonzero(((labels == 2) | (labels == 3)) & on_revolution)
     sides = [rows[pair.side[rows] == s] for s in (0, 1)]
     if min(len(s) for s in sides) < _MIN_POINTS:
         return []
@@ -265,7 +309,10 @@ def _axial(pair: Pair, probs: np.ndarray, labels: np.ndarray, axis_tol: float, p
         ga, gb = members[pair.side[members] == 0], members[pair.side[members] == 1]
         if len(ga) < _MIN_POINTS or len(gb) < _MIN_POINTS:
             continue
-        face = _cylinder_face(pair, gb, parts) or _cylinder_face(pair, ga, parts)
+        fa, fb = _cylinder_face(pair, ga, parts), _cylinder_face(pair, gb, parts)
+        if fa is not None and fb is not None and fa.is_hole is not None and fa.is_hole == fb.is_hole:
+            continue   # two bores (or two shafts) cannot hold each other: a washer beside a nut
+        face = fb or fa
         if face is not None:
             axis, centre = face.direction / np.linalg.norm(face.direction), face.origin
         else:
@@ -284,7 +331,7 @@ def _axial(pair: Pair, probs: np.ndarray, labels: np.ndarray, axis_tol: float, p
                np.linalg.norm((centre - o) - ((centre - o) @ a) * a) <= axis_tol for a, o in used):
             continue   # the same axis again: one relation per axis and pair
         used.append((axis, centre))
-        relation = _axial_relation(pair, probs, ga, gb, ra, rb, axis, centre, parts, part_centroids)
+        relation = _axial_relation(pair, probs, ga, gb, ra, rb, axis, centre, (fa, fb), part_centroids)
         relations.append((relation, _shaft(pair, ga, gb, axis, centre)))
     return relations
 
@@ -309,13 +356,38 @@ def _boxes_overlap(pa: np.ndarray, pb: np.ndarray, axis: np.ndarray, centre: np.
     return bool(np.all(a.min(axis=0) <= b.max(axis=0) + pad) and np.all(b.min(axis=0) <= a.max(axis=0) + pad))
 
 
+def _thread_cue(faces: tuple) -> RelationType | None:
+    """What the two cylinder faces of an axial contact say about a thread, if anything.
+
+    A modelled thread (helical face) is screwed. CAD draws a thread as a shaft at its
+    nominal ISO diameter in a bore of the same diameter (or of the minor diameter, which
+    is smaller), so a bore wider than the shaft by more than 1 % of its diameter is a
+    clearance fit: concentric. A zero or negative gap at an ISO 261 nominal diameter is
+    screwed. Anything else (no B-rep faces, a tight fit at another diameter) is left to
+    the network.
+    """
+    if any(f is not None and f.helical for f in faces):
+        return RelationType.SCREWED
+    if any(f is None or f.is_hole is None or not np.isfinite(f.radius) for f in faces):
+        return None
+    shaft, bore = sorted(faces, key=lambda f: f.is_hole)        # False (shaft) first
+    diameter, gap = 2.0 * shaft.radius, bore.radius - shaft.radius
+    if gap > 0.01 * diameter:
+        return RelationType.CONCENTRIC
+    if np.min(np.abs(_ISO_NOMINAL - diameter)) <= max(0.05, 0.005 * diameter):   # CAD draws nominal sizes
+        return RelationType.SCREWED
+    return None
+
+
 def _axial_relation(pair: Pair, probs: np.ndarray, ga: np.ndarray, gb: np.ndarray, ra: float, rb: float,
-                    axis: np.ndarray, centre: np.ndarray, parts: dict[str, Part],
+                    axis: np.ndarray, centre: np.ndarray, faces: tuple,
                     part_centroids: dict[str, np.ndarray]) -> Relation:
     a, b = pair.names[0][0], pair.names[1][0]
     rows = np.concatenate([ga, gb])
     p_con, p_scr = float(probs[rows, 2].mean()), float(probs[rows, 3].mean())
-    kind = RelationType.SCREWED if p_scr > p_con else RelationType.CONCENTRIC
+    # The network finds the contact; the faces' own thread evidence, where there is any,
+    # outranks its screwed/concentric vote (it calls most tapped holes concentric).
+    kind = _thread_cue(faces) or (RelationType.SCREWED if p_scr > p_con else RelationType.CONCENTRIC)
     # The axis sign: the way a leaves b, taken as from b's centroid towards a's.
     if (part_centroids[a] - part_centroids[b]) @ axis < 0:
         axis = -axis
@@ -325,14 +397,11 @@ def _axial_relation(pair: Pair, probs: np.ndarray, ga: np.ndarray, gb: np.ndarra
         lo = hi = 0.5 * (lo + hi)
     mid = 0.5 * (lo + hi)
     radius = min(ra, rb)
-    faces = []
-    for g in (ga, gb):
-        f = _cylinder_face(pair, g, parts)
-        faces.append((f.index,) if f is not None else ())
     return Relation(
-        type=kind, parts=(a, b), origin=centre + mid * axis, direction=axis, faces=(faces[0], faces[1]),
+        type=kind, parts=(a, b), origin=centre + mid * axis, direction=axis,
+        faces=tuple((f.index,) if f is not None else () for f in faces),
         region=Region(area=2 * math.pi * radius * (hi - lo), interval=(lo - mid, hi - mid), radius=radius),
-        clearance=abs(ra - rb), confidence=float(np.clip(max(p_con, p_scr), 0.0, 1.0)),
+        clearance=abs(ra - rb), confidence=float(np.clip(p_con + p_scr, 0.0, 1.0)),
         source=RelationSource.LEARNED,
     )
 
@@ -381,7 +450,7 @@ def _extract(assembly: Assembly, pair: Pair, probs: np.ndarray,
 
 def extract_learned_relations(assembly: Assembly, model_path=None, *, segmenter=None,
                               tolerances: Tolerances = TOLERANCES, pairs: Sequence[tuple[str, str]] | None = None,
-                              seed: int = 0, batch_size: int = 16,
+                              seed: int = 0, batch_size: int = 16, thresholds: Mapping[str, float] | None = None,
                               progress: Callable[[int, int], None] | None = None) -> RelationalModel:
     """Relations of an assembly predicted by the segmentation network.
 
@@ -400,6 +469,9 @@ def extract_learned_relations(assembly: Assembly, model_path=None, *, segmenter=
         Seeds the point sampling.
     batch_size : int
         Pairs per forward pass.
+    thresholds : mapping of str to float, optional
+        Minimum confidence per type; default the model's calibrated ``thresholds_``,
+        ``{}`` keeps every proposal.
     progress : callable(done, total), optional
 
     Returns
@@ -438,7 +510,10 @@ def extract_learned_relations(assembly: Assembly, model_path=None, *, segmenter=
             threaded |= shafts
         if progress:
             progress(min(start + batch_size, len(pairs)), len(pairs))
-    return RelationalModel(tuple(relations), frozenset(threaded), tolerances, assembly.units)
+    limits = seg.thresholds_ if thresholds is None else thresholds
+    kept = tuple(r for r in relations if r.confidence >= limits.get(r.type.value, 0.0))
+    threaded = {n for n in threaded if any(r.type is RelationType.SCREWED and n in r.parts for r in kept)}
+    return RelationalModel(kept, frozenset(threaded), tolerances, assembly.units)
 
 
 def evaluate_relations(segmenter, corpus, assemblies: Sequence[str], *, max_distance: float = 1.0,

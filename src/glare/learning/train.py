@@ -77,6 +77,13 @@ class RelationSegmenter:
     threads : int, optional
         ``torch.set_num_threads`` during fit and predict; None leaves torch's default.
     seed : int
+
+    Attributes
+    ----------
+    thresholds_ : dict of str to float
+        Minimum confidence per relation type (``"congruent"``, ...) for learned
+        extraction, set by :func:`glare.learning.calibrate.calibrate_thresholds` on a
+        validation split and saved in the checkpoint; empty keeps every proposal.
     """
 
     def __init__(self, *, widths: tuple[int, ...] = (32, 64, 128), cross_features: bool = False, epochs: int = 20,
@@ -184,6 +191,7 @@ class RelationSegmenter:
             self.history_ = []
             self.best_state_ = None
             self.best_score_ = -1.0
+            self.thresholds_ = {}
         model = self.model_.to(device)
         optimizer = torch.optim.Adam(model.parameters(), lr=self.lr, weight_decay=self.weight_decay)
         if self.optimizer_state_ is not None:
@@ -282,6 +290,7 @@ class RelationSegmenter:
         self.class_weights_ = [1.0] * len(CLASSES)
         self.optimizer_state_, self.epoch_, self.history_ = None, 0, []
         self.best_state_, self.best_score_ = None, -1.0
+        self.thresholds_ = {}
         return self
 
     # ------------------------------------------------------------------ inference
@@ -361,6 +370,7 @@ class RelationSegmenter:
             "epoch": self.epoch_,
             "history": self.history_,
             "class_weights": list(self.class_weights_),
+            "thresholds": dict(self.thresholds_),
         }
 
     def save(self, path, *, resumable: bool = True) -> Path:
@@ -424,6 +434,7 @@ class RelationSegmenter:
             seg.epoch_ = int(data["epoch"])
             seg.history_ = list(data.get("history", []))
             seg.class_weights_ = list(data["class_weights"])
+            seg.thresholds_ = {str(k): float(v) for k, v in data.get("thresholds", {}).items()}
         except (KeyError, TypeError, ValueError, RuntimeError) as exc:
             raise CheckpointError(f"{path} has a {CHECKPOINT_FORMAT} header but its content does not fit "
                                   f"({type(exc).__name__}: {exc}); retrain it") from None
