@@ -1,4 +1,6 @@
-"""The annotator in real headless Chromium on an example: reject, add by picking two faces, mark threaded, save.
+"""The annotator in real headless Chromium: review, pick, thread and save on an example; re-plan;
+a stale tab of another annotator refused; the validator's reason in the headline; a duplicate
+relation warned of; the step-through.
 
 Needs ``playwright`` (PyPI) and Debian's ``chromium`` at /usr/bin/chromium; skips otherwise.
 The screenshot is kept under ``test-artifacts/``.
@@ -7,15 +9,21 @@ The screenshot is kept under ``test-artifacts/``.
 from __future__ import annotations
 
 import json
+import signal
+import socket
+import subprocess
+import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from glare import examples
 from glare.annotate import AnnotationSession, AnnotatorApp
 from glare.io import write_relations
-from glare.model import Relation, SurfaceType
+from glare.model import Plan, Relation, Step, SurfaceType
 
 from .helpers import face_where, serving, tilted_case
 
@@ -164,6 +172,175 @@ def test_fix_a_relation_and_replan_in_chromium(tmp_path):
             page.click("#show-all")
             page.click("#fit")
             page.screenshot(path=str(ARTIFACTS / "annotator-replan.png"))
+        finally:
+            browser.close()
+    assert not errors, errors
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def _annotator(cwd, example: str, relations: Path, port: int) -> subprocess.Popen:
+    """``glare annotate`` in its own process, as a person runs it; returns once it serves."""
+    cmd = [sys.executable, "-c", "import sys; from glare.cli import main; sys.exit(main())",
+           "annotate", f"example:{example}", "--relations", str(relations), "--port", str(port)]
+    proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env={"COLUMNS": "200", "PATH": "/usr/bin:/bin"})
+    lines = []
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        lines.append(line)
+        if not line or f"127.0.0.1:{port}/" in line:
+            break
+    assert f"127.0.0.1:{port}/" in lines[-1], "".join(lines)
+    return proc
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    proc.send_signal(signal.SIGTERM)
+    try:
+        proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_a_tab_of_another_assembly_on_the_same_port_is_refused_and_the_file_kept(tmp_path):
+    """Issue 15, item 1: a tab of shaft_bearings, left open while bolted_plate's annotator
+    starts on the port, must not edit bolted_plate's file."""
+    port = _free_port()
+    shaft_file = write_relations(examples.truth("shaft_bearings"), tmp_path / "shaft_bearings.relations.json")
+    plate_file = write_relations(examples.truth("bolted_plate"), tmp_path / "bolted_plate.relations.json")
+    plate_before = plate_file.read_bytes()
+    errors: list[str] = []
+    first = _annotator(tmp_path, "shaft_bearings", shaft_file, port)
+    second = None
+    try:
+        with sync_api.sync_playwright() as pw:
+            browser, page = _open(pw, f"http://127.0.0.1:{port}/", errors)
+            try:
+                rows = page.locator("#relations .rel")
+                assert rows.count() >= 1 and "bearing" in page.inner_text("#relations")
+                _stop(first)
+                second = _annotator(tmp_path, "bolted_plate", plate_file, port)
+                rows.first.locator(".reject").click()  # the old tab rejects "housing – bearing"
+                page.wait_for_selector('#banner[data-kind="session"]', timeout=15_000)
+                banner = page.inner_text("#banner")
+                assert "earlier annotator session" in banner and str(plate_file) in banner, banner
+                assert page.locator('#banner button', has_text="Reload").count() == 1
+            finally:
+                browser.close()
+        assert plate_file.read_bytes() == plate_before
+        journal = (tmp_path / "bolted_plate.relations.json.journal").read_text().splitlines()
+        assert len(journal) == 1, journal  # the header only: no edit reached bolted_plate
+    finally:
+        for proc in (first, second):
+            if proc is not None and proc.poll() is None:
+                _stop(proc)
+    # The page logs the refused request (409) to the console; anything else is a bug.
+    assert all("409" in e for e in errors), errors
+
+
+def _peg_plate_plan(assembly, relations):
+    planning = pytest.importorskip("glare.planning", reason="the step-through needs a plan (glare.planning)")
+    plan = planning.plan(assembly, relations)
+    assert plan.success, plan.unremoved
+    return plan
+
+
+def test_the_headline_gives_the_validators_reason_for_a_refuted_plan(tmp_path, assembly, relations_file, monkeypatch):
+    from glare.verify import validate
+
+    import glare.annotate.failure as failure
+
+    # A planner that claims success by lifting the plate through the block resting on it.
+    up = (0.0, 0.0, 1.0)
+    bad = Plan("peg_plate", "", tuple(assembly.names), True, (
+        Step(0, "plate", 0, "free", up, 60.0), Step(1, "block", 0, "free", up, 30.0), Step(2, "peg", 0, "free", up, 40.0)))
+    monkeypatch.setattr(failure, "_plan_and_validate", lambda a, r, **options: (bad, validate(a, bad)))
+    errors: list[str] = []
+    with serving(AnnotatorApp(AnnotationSession.open(assembly, relations_file), tmp_path)) as url, \
+            sync_api.sync_playwright() as pw:
+        browser, page = _open(pw, url, errors)
+        try:
+            page.click("#replan")
+            page.wait_for_selector("#replan-verdict", timeout=60_000)
+            title = page.inner_text("#failure-title")
+            assert title.startswith("Plan NOT valid") and "succeeded" not in title.lower()
+            reasons = page.inner_text("#headline-reasons")
+            assert "step 0: plate: collision" in reasons and "block" in reasons, reasons
+            assert page.locator("#replan-verdict").get_attribute("data-valid") == "false"
+        finally:
+            browser.close()
+    assert not errors, errors
+
+
+def test_picking_faces_already_related_warns_of_the_duplicate(tmp_path, assembly, relations_file):
+    errors: list[str] = []
+    with serving(AnnotatorApp(AnnotationSession.open(assembly, relations_file), tmp_path)) as url, \
+            sync_api.sync_playwright() as pw:
+        browser, page = _open(pw, url, errors)
+        try:
+            page.click("#add-relation")
+            _pick(page, "peg", face_where(assembly.part("peg"), SurfaceType.CYLINDER))
+            _pick(page, "plate", face_where(assembly.part("plate"), SurfaceType.CYLINDER))
+            page.wait_for_selector("#proposal-add", timeout=10_000)
+            warning = page.locator('#proposal .warning[data-clash="duplicate"]')
+            assert warning.count() == 1 and "duplicate of r1" in warning.inner_text()
+            page.click("#proposal-add")  # added anyway: both are flagged in the list
+            _wait_state(page, "s.relations.length === 4")
+            assert "duplicate of r1" in page.inner_text('[data-rel="r3"] .clash')
+            assert "duplicate of r3" in page.inner_text('[data-rel="r1"] .clash')
+        finally:
+            browser.close()
+    assert not errors, errors
+
+
+def test_the_step_through_moves_each_part_out_along_its_direction(tmp_path, assembly, relations_file):
+    from glare.io import read_relations
+
+    plan = _peg_plate_plan(assembly, read_relations(relations_file, assembly))
+    first = plan.steps[0]
+    session = AnnotationSession.open(assembly, relations_file, plan=plan)
+    errors: list[str] = []
+    with serving(AnnotatorApp(session, tmp_path)) as url, sync_api.sync_playwright() as pw:
+        browser, page = _open(pw, url, errors)
+        try:
+            assert page.locator("#plan th").all_inner_texts()[:3] == ["#", "part", "direction"]
+            position = f"window.glare.app.parts.get({json.dumps(first.part)}).mesh.position.toArray()"
+            assert page.evaluate(position) == [0, 0, 0]
+            page.fill("#step", "1")
+            page.dispatch_event("#step", "input")
+            page.wait_for_function("window.glare.app.step.anim === null && window.glare.app.step.pos === 1", timeout=10_000)
+            moved = np.array(page.evaluate(position))
+            # Out along the plan's direction, past its travel.
+            assert float(moved @ np.array(first.direction)) > first.distance
+            assert np.linalg.norm(moved - (moved @ np.array(first.direction)) * np.array(first.direction)) < 1e-3
+            others = [s.part for s in plan.steps[1:]]
+            for name in others:
+                assert page.evaluate(f"window.glare.app.parts.get({json.dumps(name)}).mesh.position.length()") == 0
+            assert f"step 1 of {len(plan.steps)}: {first.part} leaves along" in page.inner_text("#step-label")
+            assert "current" in page.get_attribute('#plan tr[data-step="0"]', "class")
+            # Play takes the rest apart; back to 0 puts everything in place again.
+            page.click("#play")
+            page.wait_for_function(f"window.glare.app.step.pos === {len(plan.steps)}", timeout=15_000)
+            for name in others:
+                assert page.evaluate(f"window.glare.app.parts.get({json.dumps(name)}).mesh.position.length()") > 0
+            page.fill("#step", "0")
+            page.dispatch_event("#step", "input")
+            page.wait_for_function("window.glare.app.step.pos === 0", timeout=10_000)
+            assert page.evaluate(position) == [0, 0, 0]
+            # Labels name every part; the one under the cursor is outlined.
+            assert sorted(page.locator("#labels-layer .label3d").all_inner_texts()) == sorted(assembly.names)
+            point = page.evaluate("window.glare.viewFace('block', 0)")
+            page.mouse.move(point["x"], point["y"])
+            page.wait_for_function("window.glare.app.hover && window.glare.app.hover.part === 'block'", timeout=5_000)
+            assert page.evaluate("window.glare.app.parts.get('block').outline.visible")
         finally:
             browser.close()
     assert not errors, errors

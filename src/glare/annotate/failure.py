@@ -39,7 +39,8 @@ SDOF_WORDS = {
 
 _AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
 _AXIS_LABELS = ["+x", "-x", "+y", "-y", "+z", "-z"]
-_REASONS_SHOWN = 8
+# Beyond this many, the headline says how many more: a broken file can overlap in hundreds of pairs.
+_REASONS_KEPT = 50
 
 
 def blocked_cones(unremoved) -> list[dict]:
@@ -148,30 +149,36 @@ def headline(plan: Plan | None, verdict: dict | None = None) -> dict:
     Returns
     -------
     dict
-        ``{"status", "title", "reasons": [str...]}``; `status` is ``"none"`` (no plan),
-        ``"failed"`` (parts left), ``"invalid"`` (every part removed, the validator refutes
-        it), ``"valid"`` (removed and validated) or ``"unchecked"`` (removed, not validated).
-        "Succeeded" is never said of a plan the validator refutes.
+        ``{"status", "title", "reasons": [{"text", "detail", "parts"}]}``; `status` is
+        ``"none"`` (no plan), ``"failed"`` (parts left), ``"invalid"`` (every part removed,
+        the validator refutes it), ``"valid"`` (removed and validated) or ``"unchecked"``
+        (removed, not validated). "Succeeded" is never said of a plan the validator refutes.
+        Each reason has a line of `text`, a longer `detail` or None, and the `parts` it is
+        about (to show them) or None. For a plan that failed or is refuted, the planner's
+        and the validator's reasons come first, then the pairs overlapping at rest.
 
     Examples
     --------
     >>> p = Plan("stack", "", ("top", "bottom"), True)
-    >>> headline(p, {"valid": False, "reasons": ["step 0: top: collision (hits bottom)"]})["title"]
-    'Plan NOT valid: the planner removed all 2 parts, but the validator found 1 problem'
+    >>> h = headline(p, {"valid": False, "reasons": ["step 0: top: collision (hits bottom)"]})
+    >>> h["title"], h["reasons"][0]["text"]
+    ('Plan NOT valid: the planner removed all 2 parts, but the validator found 1 problem', 'step 0: top: collision (hits bottom)')
     """
     if plan is None:
         return {"status": "none", "title": "Planning", "reasons": []}
-    reasons = [f"{o.message(plan.units)}" for o in plan.deep_overlaps]
+    overlaps = [{"text": f"{o.parts[0]} and {o.parts[1]} overlap at rest ({100.0 * o.share:.0f} % of {o.smaller})",
+                 "detail": o.message(plan.units), "parts": list(o.parts)} for o in plan.deep_overlaps]
     checked = verdict is not None
-    problems = list(verdict.get("reasons", [])) if checked else []
+    problems = [{"text": r, "detail": None, "parts": None} for r in (verdict.get("reasons", []) if checked else [])]
+    reasons = []
     n = len(plan.parts)
     if not plan.success:
         status = "failed"
         title = f"Planning failed: {len(plan.unremoved)} of {n} parts not removed"
         for u in plan.unremoved:
             blockers = sorted({p for parts in u.blocked_by.values() for p in parts})
-            why = f"blocked by {', '.join(blockers)}" if blockers else u.reason
-            reasons.append(f"{u.part} {SDOF_WORDS[u.sdof]} and is {why}" if blockers else f"{u.part}: {why}")
+            text = f"{u.part} {SDOF_WORDS[u.sdof]} and is blocked by {', '.join(blockers)}" if blockers else f"{u.part}: {u.reason}"
+            reasons.append({"text": text, "detail": f"symbolic state {u.sdof.value}", "parts": [u.part, *blockers]})
         if checked and not verdict["valid"]:
             title += "; the validator also refutes the steps made"
     elif checked and not verdict["valid"]:
@@ -184,9 +191,10 @@ def headline(plan: Plan | None, verdict: dict | None = None) -> dict:
     else:
         status = "unchecked"
         title = f"Plan: all {n} parts removed (not validated: Re-plan runs the validator)"
-    reasons += problems
-    if len(reasons) > _REASONS_SHOWN:
-        reasons = reasons[:_REASONS_SHOWN] + [f"… and {len(reasons) - _REASONS_SHOWN} more"]
+    reasons += problems + overlaps
+    if len(reasons) > _REASONS_KEPT:
+        more = len(reasons) - _REASONS_KEPT
+        reasons = reasons[:_REASONS_KEPT] + [{"text": f"… and {more} more (see the plan file)", "detail": None, "parts": None}]
     return {"status": status, "title": title, "reasons": reasons}
 
 

@@ -140,17 +140,36 @@ function render() {
   });
 }
 
+function labelRank(name, p) {
+  // Which labels win where they would overlap: what the person is looking at, then big parts.
+  if (name === app.selectedPart || p.label.classList.contains('moving')) return -2e300;
+  if (app.hover && app.hover.part === name) return -1e300;
+  return -p.info.bounds[0].reduce((acc, lo, k) => acc + (p.info.bounds[1][k] - lo) ** 2, 0);
+}
+
 function updateLabels() {
   const layer = $('labels-layer');
   layer.hidden = !$('labels').checked;
   if (layer.hidden) return;
   const w = canvas.clientWidth, h = canvas.clientHeight;
   const v = new THREE.Vector3();
-  for (const p of app.parts.values()) {
+  const placed = [];
+  const order = [...app.parts].sort(([a, p], [b, q]) => labelRank(a, p) - labelRank(b, q));
+  for (const [, p] of order) {
     v.fromArray(p.info.centroid).add(p.offset).project(camera);
-    const off = p.hidden || v.z < -1 || v.z > 1;
-    p.label.style.display = off ? 'none' : '';
-    if (!off) p.label.style.transform = `translate(${((v.x + 1) / 2) * w}px, ${((1 - v.y) / 2) * h}px) translate(-50%, -50%)`;
+    let show = !p.hidden && v.z >= -1 && v.z <= 1;
+    if (show) {
+      if (!p.labelSize) { p.label.style.display = ''; p.labelSize = [p.label.offsetWidth, p.label.offsetHeight]; }
+      const [lw, lh] = p.labelSize;
+      const x = ((v.x + 1) / 2) * w - lw / 2, y = ((1 - v.y) / 2) * h - lh / 2;
+      // Skip a label that would cover one already placed, so those shown stay readable.
+      show = !placed.some(([px, py, pw, ph]) => x < px + pw && px < x + lw && y < py + ph && py < y + lh);
+      if (show) {
+        placed.push([x, y, lw, lh]);
+        p.label.style.transform = `translate(${x}px, ${y}px)`;
+      }
+    }
+    p.label.style.display = show ? '' : 'none';
   }
 }
 
@@ -195,9 +214,9 @@ function buildParts(index, buffer) {
   frame(sceneCenter, sceneSize, new THREE.Vector3(1, -1.4, 0.9));
 }
 
-function frame(center, size, from) {
+function frame(center, size, from, margin = 1.6) {
   controls.target.copy(center);
-  camera.position.copy(center).add(from.clone().normalize().multiplyScalar(size * 1.6));
+  camera.position.copy(center).add(from.clone().normalize().multiplyScalar(size * margin));
   camera.updateProjectionMatrix();
   controls.update();
   render();
@@ -210,7 +229,8 @@ function fitView() {
   if (box.isEmpty()) return;
   const size = Math.max(box.getSize(new THREE.Vector3()).length(), sceneSize / 1000);
   const from = camera.position.clone().sub(controls.target);
-  frame(box.getCenter(new THREE.Vector3()), size, from.lengthSq() > 0 ? from : new THREE.Vector3(1, -1.4, 0.9));
+  // The box's diagonal at 1.2 diagonals away fills the 40° view with a small margin.
+  frame(box.getCenter(new THREE.Vector3()), size, from.lengthSq() > 0 ? from : new THREE.Vector3(1, -1.4, 0.9), 1.2);
 }
 
 function facesOfSelected(partName) {
@@ -287,9 +307,11 @@ function placeParts() {
     v.fromArray(s ? s.direction : [0, 0, 0]).multiplyScalar(t * ((s && s.distance > 0 ? s.distance : 0) + sceneSize * 0.3));
     p.offset.copy(p.explode).add(v);
     p.mesh.position.copy(p.offset);
-    const removed = t >= 1;
+    // The part of the step shown stays solid and marked; the ones before it fade.
+    const latest = !!s && t > 0 && (t < 1 || s.order === Math.round(app.step.pos) - 1);
+    const removed = t >= 1 && !latest;
     if (removed !== p.removed) { p.removed = removed; setAlpha(p); }
-    p.label.classList.toggle('moving', t > 0 && t < 1);
+    p.label.classList.toggle('moving', latest);
   }
   drawRelations();
 }
@@ -655,6 +677,8 @@ function selectRelation(id) {
   if (r && app.selectedRel) setStatus(`${relLabel(r)} · confidence ${r.confidence.toFixed(2)} · ${r.source} · ${r.status}`);
 }
 
+const REASONS_OPEN = 4;  // more than this fold away, so the plan stays in sight
+
 function renderHeadline() {
   const h = app.state.headline;
   const title = $('failure-title');
@@ -663,18 +687,27 @@ function renderHeadline() {
   title.dataset.status = h.status;
   const list = $('headline-reasons');
   list.innerHTML = '';
-  const f = app.state.failure;
-  const overlaps = new Map((f ? f.deep_overlaps : []).map((o) => [o.message, o.parts]));
-  for (const reason of h.reasons) {
-    const li = text('li', reason);
-    if (overlaps.has(reason)) {
-      // Two parts in one place: the likeliest cause of a failure; show them.
-      li.className = 'link overlap';
-      li.title = 'Show the two parts';
-      li.addEventListener('click', () => isolate(overlaps.get(reason)));
+  let target = list;
+  h.reasons.forEach((reason, i) => {
+    if (i === REASONS_OPEN) {
+      const more = document.createElement('details');
+      more.append(text('summary', `${h.reasons.length - REASONS_OPEN} more`));
+      target = document.createElement('ul');
+      more.append(target);
+      const holder = document.createElement('li');
+      holder.className = 'more';
+      holder.append(more);
+      list.append(holder);
     }
-    list.append(li);
-  }
+    const li = text('li', reason.text);
+    if (reason.detail) li.title = reason.detail;
+    if (reason.parts) {
+      li.className = 'link';
+      li.title = (reason.detail ? reason.detail + '. ' : '') + 'Click to show these parts.';
+      li.addEventListener('click', () => isolate(reason.parts));
+    }
+    target.append(li);
+  });
 }
 
 function renderFailure() {
@@ -752,7 +785,7 @@ function renderPlan(f) {
   if (!f) return;
   const table = document.createElement('table');
   const hr = document.createElement('tr');
-  for (const h of ['#', 'part', 'direction', 'travel', 'moves', 'tool']) hr.append(text('th', h));
+  for (const h of ['#', 'part', 'direction', 'travel', 'moves · tool']) hr.append(text('th', h));
   const thead = document.createElement('thead');
   thead.append(hr);
   table.append(thead);
@@ -762,7 +795,7 @@ function renderPlan(f) {
     tr.dataset.step = String(i);
     tr.title = 'Show the plan up to this step';
     tr.append(text('td', String(i + 1)), text('td', s.part), text('td', directionLabel(s.direction)),
-      text('td', s.distance.toFixed(1)), text('td', s.primitives.map((p) => p.type).join(' ')), text('td', s.tool));
+      text('td', s.distance.toFixed(1)), text('td', `${s.primitives.map((p) => p.type).join(' ')} · ${s.tool}`));
     tr.addEventListener('click', () => goToStep(i + 1));
     body.append(tr);
   });
