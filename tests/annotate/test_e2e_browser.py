@@ -341,6 +341,11 @@ def test_the_step_through_moves_each_part_out_along_its_direction(tmp_path, asse
             page.mouse.move(point["x"], point["y"])
             page.wait_for_function("window.glare.app.hover && window.glare.app.hover.part === 'block'", timeout=5_000)
             assert page.evaluate("window.glare.app.parts.get('block').outline.visible")
+            # Fit view closes in on what is isolated.
+            page.click('[data-part="peg"] .isolate')
+            page.click("#fit")
+            target = np.array(page.evaluate("window.glare.target()"))
+            np.testing.assert_allclose(target, assembly.part("peg").bounds.mean(axis=0), atol=1e-3)
         finally:
             browser.close()
     assert not errors, errors

@@ -814,10 +814,15 @@ function renderStepLabel() {
   const f = app.state.failure;
   const k = Math.round(app.step.pos);
   const steps = f ? f.plan.steps : [];
+  const list = $('plan');
   for (const tr of document.querySelectorAll('#plan tbody tr')) {
     const i = Number(tr.dataset.step);
     tr.classList.toggle('current', i === k - 1);
     tr.classList.toggle('removed', i < k - 1);
+    // Keep the current row in sight inside the table's own scroll, without moving the panel.
+    if (i === k - 1 && (tr.offsetTop < list.scrollTop || tr.offsetTop + tr.offsetHeight > list.scrollTop + list.clientHeight)) {
+      list.scrollTop = tr.offsetTop - list.clientHeight / 2;
+    }
   }
   if (!f) { $('step-label').textContent = ''; return; }
   if (k === 0) { $('step-label').textContent = `assembled: drag the slider or press Play to take it apart (${steps.length} steps)`; return; }
@@ -1050,6 +1055,9 @@ window.addEventListener('focus', async () => {
   if (otherTab || s.disk_changed !== app.state.disk_changed) setState(s);
   if (otherTab) message('Updated to the edits made in another tab.');
 });
+
+// For tests: the point the view orbits about.
+window.glare.target = () => controls.target.toArray();
 
 // For tests and benchmarks: look at a face from outside it (from its axis, for a bore) and
 // say where it lies on screen.
