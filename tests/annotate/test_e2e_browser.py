@@ -349,3 +349,28 @@ def test_the_step_through_moves_each_part_out_along_its_direction(tmp_path, asse
         finally:
             browser.close()
     assert not errors, errors
+
+
+def test_a_file_changed_on_disk_offers_keep_mine_with_a_backup(tmp_path, assembly, relations_file):
+    errors: list[str] = []
+    with serving(AnnotatorApp(AnnotationSession.open(assembly, relations_file), tmp_path)) as url, \
+            sync_api.sync_playwright() as pw:
+        browser, page = _open(pw, url, errors)
+        try:
+            assert page.inner_text("#savestate") == "saved · v0"
+            page.click('[data-rel="r2"] .reject')
+            _wait_state(page, "s.version === 1")
+            theirs = relations_file.read_text().replace('"threaded": []', '"threaded": ["block"]')
+            relations_file.write_text(theirs)  # another program saves meanwhile
+            page.click("#save")
+            page.wait_for_selector('#banner[data-kind="conflict"]', timeout=10_000)
+            assert "changed on disk" in page.inner_text("#banner")
+            page.click("#keep-mine")
+            _wait_state(page, "!s.dirty && !s.disk_changed")
+            assert page.locator("#banner").is_hidden()
+            assert "the version it replaced is in peg_plate.relations.json.bak" in page.inner_text("#messages")
+        finally:
+            browser.close()
+    assert (tmp_path / "peg_plate.relations.json.bak").read_text() == theirs
+    assert len(json.loads(relations_file.read_text())["relations"]) == 2
+    assert all("409" in e for e in errors), errors
