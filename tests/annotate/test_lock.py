@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import socket
 import subprocess
 import sys
 
@@ -13,7 +14,7 @@ from glare.errors import InputError
 
 
 def _write_lock(path, pid):
-    lock_path(path).write_text(json.dumps({"pid": pid, "host": __import__("socket").gethostname(), "started": "then"}))
+    lock_path(path).write_text(json.dumps({"pid": pid, "host": socket.gethostname(), "started": "then"}))
 
 
 def test_a_second_annotator_on_the_same_file_is_refused(relations_file):
