@@ -119,23 +119,20 @@ def test_every_example_has_truth():
         examples.truth("nothing")
 
 
-def _sweep_hits(moving, fixed, direction, length, step=0.5) -> bool:
-    """Whether translating `moving` along `direction` (up to `length`) ever overlaps `fixed`.
+def _sweep_hits(assembly, moving: str, direction, length: float) -> bool:
+    """Whether translating part `moving` along `direction` by `length` hits the other part of
+    the two-part `assembly`, as the independent checker (exact booleans) judges a plan that
+    does just that and then lifts the other part away."""
+    from glare.model import Plan, Primitive, Step
+    from glare.verify import validate
 
-    manifold3d works in float32, so faces that slide on each other show up to ~1e-3 mm³ of
-    spurious overlap; a real collision over one step is far above 0.1 mm³.
-    """
-    import manifold3d
-
-    def solid(part):
-        mesh = manifold3d.Mesh(vert_properties=part.vertices.astype(np.float32), tri_verts=part.triangles.astype(np.uint32))
-        return manifold3d.Manifold(mesh)
-
-    m, f = solid(moving), solid(fixed)
-    for t in np.arange(step, length + step, step):
-        if (m.translate(tuple(float(x) for x in t * direction)) ^ f).volume() > 0.1:
-            return True
-    return False
+    direction = tuple(float(x) for x in np.asarray(direction) / np.linalg.norm(direction))
+    (fixed,) = [n for n in assembly.names if n != moving]
+    steps = (Step(index=0, part=moving, level=0, sdof="lin", direction=direction, distance=length,
+                  primitives=(Primitive("pull", direction, length), Primitive("put"))),
+             Step(index=1, part=fixed, level=1, sdof="free", direction=(0.0, 0.0, 1.0), distance=1.0,
+                  primitives=(Primitive("move", (0.0, 0.0, 1.0), 1.0), Primitive("put"))))
+    return not validate(assembly, Plan(assembly.name, "test", tuple(assembly.names), True, steps)).valid
 
 
 def _sphere(n):
@@ -148,16 +145,14 @@ def _sphere(n):
 
 def test_interlocked_links_cannot_be_translated_apart():
     assembly = examples.load("interlocked")
-    a, b = assembly.part("link_a"), assembly.part("link_b")
     directions = np.vstack([np.eye(3), -np.eye(3), _sphere(60)])
-    assert all(_sweep_hits(a, b, d, 120.0, step=1.0) for d in directions)
+    assert all(_sweep_hits(assembly, "link_a", d, 120.0) for d in directions)
 
 
 def test_angled_slider_leaves_only_along_the_slot():
     assembly = examples.load("angled_slot")
-    slider, block = assembly.part("slider"), assembly.part("block")
     u = np.array([np.cos(np.pi / 6), np.sin(np.pi / 6), 0.0])
-    assert not _sweep_hits(slider, block, u, 150.0, step=1.0)
+    assert not _sweep_hits(assembly, "slider", u, 150.0)
     v = np.array([-u[1], u[0], 0.0])
     for d in (-u, v, -v, np.array([0, 0, 1.0]), np.array([1.0, 0, 0]), np.array([0, 1.0, 0])):
-        assert _sweep_hits(slider, block, d, 150.0, step=1.0), d
+        assert _sweep_hits(assembly, "slider", d, 150.0), d

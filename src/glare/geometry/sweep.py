@@ -60,6 +60,10 @@ __all__ = ["Sweep", "CollisionWorld"]
 #: Most positions along a sweep at which a deeply overlapping pair's volumes are compared.
 _DEEP_SAMPLES = 200
 
+#: Probe rays, spread over a part's samples, that decide whether it lies wholly inside
+#: another's swept volume (odd, so that a majority exists).
+_PROBES = 9
+
 
 @dataclass(frozen=True, slots=True)
 class Sweep:
@@ -435,14 +439,17 @@ class CollisionWorld:
             if coal.collide(moving, identity, fixed, identity, coal.CollisionRequest(), coal.CollisionResult()):
                 return True
         # The other part can lie wholly inside the swept volume without touching its boundary;
-        # then a ray from any of its points enters `part`. The point furthest along d: one
-        # at a face `part` touches would meet it within the numerical zero and not count.
+        # then a ray from any of its points enters `part`, and if it lies wholly outside, none
+        # does. One probe is not enough: one on a face `part` touches meets it within the
+        # numerical zero, and one in a tessellation overlap enters it by mesh noise. So the
+        # majority of a spread of probes decides.
         samples = self.bodies[other].samples
-        probe = samples[np.argmax(samples @ d)][None]
-        return self._rays_enter(other, part, -d, end, origins=probe)
+        probes = samples[np.linspace(0, len(samples) - 1, _PROBES).astype(np.int64)]
+        return self._rays_enter(other, part, -d, end, origins=probes, count=True) > _PROBES // 2
 
-    def _rays_enter(self, part: str, other: str, d: np.ndarray, end: float, origins=None) -> bool:
-        """Whether a sample of `part` moved along `d` by up to `end` enters `other`.
+    def _rays_enter(self, part: str, other: str, d: np.ndarray, end: float, origins=None, count: bool = False):
+        """Whether a sample of `part` moved along `d` by up to `end` enters `other` (with
+        `count`, how many do).
 
         Samples lie slightly inside `part`; hits on back faces of `other` (a sample leaving
         material it started in) are stepped over, so only new penetration counts.
@@ -457,6 +464,7 @@ class CollisionWorld:
         keep &= projected[:, 2] <= box[1, 2]
         origins = origins[keep]
         if len(origins) == 0:
-            return False
+            return 0 if count else False
         skip = 1e-7 * self.scale
-        return bool(entering_hits(target.scene, target.lo, target.mesh.face_normals, origins, d, end, skip).any())
+        hits = entering_hits(target.scene, target.lo, target.mesh.face_normals, origins, d, end, skip)
+        return int(hits.sum()) if count else bool(hits.any())

@@ -1,12 +1,19 @@
 """Exact boolean sweeps: the overlap volume of a moving part with a part in place, along a step.
 
 The rule (see :mod:`glare.verify` for the reasons): at every sampled position ``t`` of the
-travel, ``vol((M + t d) ∩ Q) <= vol(M ∩ Q) + allowance`` with
-``allowance = depth × min(area_M(d), area_Q(d))``. ``depth`` is ``verify_depth_share`` of the
-ISO 2768 deviation for the smaller part's diagonal, plus the caller's ``interference``; the
-areas are the two parts' projected areas along ``d``. Pairs that overlap deeply at rest are
-judged under two readings of that overlap (a pocket in Q, or M cut to fit) and only where
-both agree.
+travel, with ``O_t = (M + t d) ∩ Q`` and ``gain = vol(O_t) - vol(M ∩ Q)``,
+
+* ``gain <= allowance``, with ``allowance = depth × min(area_M(d), area_Q(d))``, and
+* ``2 gain / S(O_t) <= depth``: the gain, spread over the overlap's surface ``S(O_t)`` (both
+  sides of a thin layer), is no deeper than ``depth``. The first bound alone lets a thin bar
+  pass through another: two 4 mm links crossing overlap by 64 mm³ at most, which is below
+  ``depth`` times a link's whole silhouette, yet the overlap is a 4 mm cube. Slivers of
+  two tessellations of one fit, however long, stay as thin as the facets' sag.
+
+``depth`` is ``verify_depth_share`` of the ISO 2768 deviation for the smaller part's
+diagonal, plus the caller's ``interference``; ``area_X(d)`` is X's projected area along ``d``.
+Pairs that overlap deeply at rest are judged under two readings of that overlap (a pocket
+in Q, or M cut to fit) and only where both agree.
 """
 
 from __future__ import annotations
@@ -24,6 +31,10 @@ __all__ = ["PairVerdict", "BooleanSweep"]
 #: An intersection volume below -this share of the allowance is no rounding error: one of
 #: the meshes intersects itself, and no boolean on it can be trusted.
 _NEGATIVE = 1e-3
+
+#: Share of the allowance below which a gain in overlap is rounding in the boolean kernel
+#: (faces that slide on each other leave slivers of about 1e-9 of the parts' volume).
+_ROUNDING = 1e-3
 
 #: Above this many positions, first ask whether the prism of the moving part's silhouette
 #: over the whole stretch meets more of the obstacle than the allowance (one boolean).
@@ -123,15 +134,17 @@ class BooleanSweep:
         obstacle = self._clipped(m, q, d, t, t_stop, step)
         if (t_stop - t) > _PRISM_STEPS * step:
             # Everything M can reach on this stretch lies in the prism its silhouette sweeps:
-            # if Q has no more material there than the allowance, no position can exceed it.
+            # if Q has no material there beyond its rest overlap and rounding, no position
+            # can gain any. (Some material there does not prove a collision: step through.)
             self.prisms += 1
             reach = (self._prism(m, d, t, t_stop) ^ obstacle).volume()
-            if reach <= rest + allowance:
+            if reach <= rest + _ROUNDING * allowance:
                 self.positions += 1
                 return PairVerdict("clear", positions=1)
         while True:
             moved = m.manifold.translate(tuple(t * d))
-            volume = (moved ^ obstacle).volume()
+            common = moved ^ obstacle
+            volume = common.volume()
             n += 1
             if volume < -_NEGATIVE * allowance:
                 self.positions += n
@@ -141,6 +154,12 @@ class BooleanSweep:
                 self.positions += n
                 return PairVerdict("collision", f"overlap {volume:.4g} {u}³ after {t:.4g} {u} > {rest:.4g} {u}³ at rest "
                                                 f"+ allowance {allowance:.4g} {u}³", n)
+            gain = volume - rest
+            if gain > _ROUNDING * allowance and 2.0 * gain > depth * common.surface_area():
+                self.positions += n
+                return PairVerdict("collision", f"overlap {volume:.4g} {u}³ after {t:.4g} {u}: {gain:.4g} {u}³ more than "
+                                                f"at rest, {2.0 * gain / common.surface_area():.4g} {u} deep over its "
+                                                f"surface > {depth:.4g} {u}", n)
             if t >= t_stop:
                 break
             t = min(t + step, t_stop)
