@@ -18,6 +18,7 @@ import logging
 from dataclasses import dataclass, field
 
 import manifold3d
+import networkx as nx
 import numpy as np
 
 from ..geometry.sweep import CollisionWorld
@@ -93,12 +94,10 @@ def _near_pairs(boxes: np.ndarray, pad: float) -> np.ndarray:
 
 def _components(n: int, edges) -> int:
     """Number of connected components of the graph on `n` nodes with `edges` (pairs)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    edges = np.asarray(list(edges), dtype=np.int64).reshape(-1, 2)
-    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    return int(connected_components(graph, directed=False)[0])
+    graph = nx.Graph()
+    graph.add_nodes_from(range(n))
+    graph.add_edges_from(edges)
+    return nx.number_connected_components(graph)
 
 
 def check_generated(gen: Generated, *, sweep: bool = True, validate: bool = True) -> CheckReport:

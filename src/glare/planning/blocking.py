@@ -25,6 +25,7 @@ import json
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import networkx as nx
 import numpy as np
 
 from ..errors import InputError
@@ -69,14 +70,16 @@ class BlockingGraph:
     links: tuple[tuple[str, str], ...]
     tolerance: float = 0.0
 
+    def to_networkx(self) -> nx.DiGraph:
+        """The graph as a networkx ``DiGraph``, with the direction and tolerance as graph data."""
+        graph = nx.DiGraph(direction=list(self.direction), tolerance=self.tolerance)
+        graph.add_nodes_from(self.nodes)
+        graph.add_edges_from(self.links)
+        return graph
+
     def to_node_link(self) -> dict:
         """FreeCAD-APLAN's networkx node-link JSON (plus ``directed`` and the direction)."""
-        return {
-            "directed": True, "multigraph": False,
-            "graph": {"direction": list(self.direction), "tolerance": self.tolerance},
-            "nodes": [{"name": n} for n in self.nodes],
-            "links": [{"source": a, "target": b} for a, b in self.links],
-        }
+        return nx.node_link_data(self.to_networkx(), edges="links", name="name")
 
 
 def default_tolerance(assembly: Assembly, tolerances: Tolerances = TOLERANCES) -> float:
@@ -159,10 +162,11 @@ def read_blocking_graph(path) -> set[tuple[str, str]]:
     path = Path(path)
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
-        return {(str(link["source"]), str(link["target"])) for link in data["links"]}
+        graph = nx.node_link_graph(data, directed=True, multigraph=False, edges="links", name="name")
+        return {(str(a), str(b)) for a, b in graph.edges}
     except FileNotFoundError:
         raise InputError(f"blocking graph {path} does not exist") from None
-    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+    except (json.JSONDecodeError, KeyError, TypeError, nx.NetworkXError) as exc:
         raise InputError(f"{path} is not a node-link graph with 'links' of source/target: {exc}") from None
 
 

@@ -41,6 +41,7 @@ import logging
 import time
 from dataclasses import dataclass, field, replace
 
+import networkx as nx
 import numpy as np
 
 from ..errors import InputError, UnknownPartError
@@ -124,24 +125,13 @@ def _check_relations(assembly: Assembly, relations: RelationalModel) -> None:
         )
 
 
-def _components(names: list[str], relations: list[Relation]) -> list[list[str]]:
-    """Connected subgraphs of the relation graph over `names`, each sorted, in first-name order."""
-    parent = {n: n for n in names}
-
-    def root(n):
-        while parent[n] != n:
-            parent[n] = parent[parent[n]]
-            n = parent[n]
-        return n
-
-    for r in relations:
-        a, b = r.parts
-        if a in parent and b in parent:
-            parent[root(a)] = root(b)
-    groups: dict[str, list[str]] = {}
-    for n in names:
-        groups.setdefault(root(n), []).append(n)
-    return sorted((sorted(g) for g in groups.values()), key=lambda g: g[0])
+def _components(names: list[str], pairs) -> list[list[str]]:
+    """Connected subgraphs of the graph over `names` with edges `pairs` ((a, b) tuples; pairs
+    naming a part outside `names` are ignored), each sorted, in first-name order."""
+    graph = nx.Graph()
+    graph.add_nodes_from(names)
+    graph.add_edges_from((a, b) for a, b in pairs if a in graph and b in graph)
+    return sorted((sorted(g) for g in nx.connected_components(graph)), key=lambda g: g[0])
 
 
 def _supports(relations: list[Relation], up: np.ndarray | None) -> set[str]:
@@ -304,7 +294,7 @@ class _Planner:
             # the order to try them in.
             symbolic_t0 = time.perf_counter()
             rels = [r for r in self.relations if r.parts[0] in state and r.parts[1] in state]
-            queue = _components(sorted(state), rels)
+            queue = _components(sorted(state), [r.parts for r in rels])
             for comp in queue:
                 subgraph_ids.setdefault(frozenset(comp), len(subgraph_ids))
             # Parts others rest on, and the biggest part of each subgraph (its base), wait while
@@ -367,9 +357,7 @@ class _Planner:
         gap = self.world.contact
         touch = (np.all(box[:, None, 0] <= box[None, :, 1] + gap, axis=2)
                  & np.all(box[None, :, 0] <= box[:, None, 1] + gap, axis=2))
-        pseudo = [Relation(RelationType.CONGRUENT, (names[i], names[j]), np.zeros(3), (0.0, 0.0, 1.0))
-                  for i, j in zip(*np.nonzero(np.triu(touch, 1)))]
-        return _components(names, pseudo)
+        return _components(names, [(names[i], names[j]) for i, j in zip(*np.nonzero(np.triu(touch, 1)))])
 
     def _unremoved(self, part: str, state: set[str]) -> Unremoved:
         tries = [self.cache[k] for k in ((part, "relations"), (part, "sphere")) if k in self.cache]
