@@ -23,7 +23,6 @@ import json
 import resource
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 from _provenance import SHARED, markdown_table, provenance, shared_note, write_results
@@ -43,40 +42,31 @@ QUICK_EXAMPLES = ("bolted_plate", "interlocked")
 
 
 def _one(target: str, relations: str, seed: int) -> dict:
-    """Plan and validate one assembly in this process; return the measurements."""
-    from glare import examples
-    from glare.io import load_assembly
-    from glare.model import RelationalModel
-    from glare import plan, validate
+    """Plan and validate one assembly in this process (:func:`glare.run`); return the measurements."""
+    from functools import partial
 
-    t0 = time.perf_counter()
+    from glare import examples, run, validate
+    from glare.io import step  # noqa: F401 - OpenCascade's import is not reading time
+
     if target.startswith("example:"):
         name = target.split(":", 1)[1]
-        assembly = examples.load(name)
     else:
-        name, assembly = Path(target).name, load_assembly(target)
+        name = Path(target).name
         if name == "meshes":
             name = Path(target).parent.name
-    load_s = time.perf_counter() - t0
-    if relations == "none":
-        rels = RelationalModel()
-    elif relations == "truth" and target.startswith("example:"):
-        rels = examples.truth(name)
+    if relations == "truth" and target.startswith("example:"):
+        source = examples.truth(name)
     else:
-        rels = None  # plan() extracts them and times it
-    t0 = time.perf_counter()
-    result = plan(assembly, rels, seed=seed)
-    plan_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    report = validate(assembly, result, seed=seed)
-    validate_s = time.perf_counter() - t0
-    t = result.timings
+        source = "none" if relations == "none" else None  # None: plan() extracts them and times it
+    result = run(target, relations=source, seed=seed, validator=partial(validate, seed=seed))
+    assembly, planned, report, times = result.assembly, result.plan, result.validation, result.timings
+    t = planned.timings
     return {
         "assembly": name, "parts": len(assembly), "triangles": int(sum(len(p.triangles) for p in assembly.parts)),
-        "relations": relations, "removed": len(result.steps), "planner_success": result.success,
-        "valid": report.valid, "success": result.success and report.valid,
-        "failures": [str(f) for f in report.failures][:10], "interfering": len(result.interfering),
-        "load_s": load_s, "plan_s": plan_s, "validate_s": validate_s,
+        "relations": relations, "removed": len(planned.steps), "planner_success": planned.success,
+        "valid": report.valid, "success": planned.success and report.valid,
+        "failures": [str(f) for f in report.failures][:10], "interfering": len(planned.interfering),
+        "load_s": times["load_s"], "plan_s": times["plan_s"], "validate_s": times["validate_s"],
         "relations_s": t.relations_s, "raycast_s": t.raycast_s, "directions_s": t.directions_s,
         "collision_s": t.collision_s, "symbolic_s": t.symbolic_s,
         "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,

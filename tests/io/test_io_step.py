@@ -129,7 +129,8 @@ class TestAssemblyStructure:
 
 
 def test_helical_faces_are_flagged_and_lofts_are_not():
-    b3d = pytest.importorskip("build123d")
+    import build123d as b3d
+
     from glare.io.step import shape_to_part
 
     helix = b3d.Helix(pitch=1.0, height=6.0, radius=3.0)

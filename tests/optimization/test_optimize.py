@@ -1,4 +1,3 @@
-import importlib.util
 import json
 
 import pytest
@@ -9,9 +8,6 @@ from glare.errors import InputError
 from glare.io import read_plan, write_plan
 from glare.optimization import optimize, sequence_cost
 from glare.optimization.instances import random_plan
-
-HAS_PLANNER = importlib.util.find_spec("glare.planning") is not None
-
 
 def test_alternating_tools_are_grouped(plan_factory):
     spec = [(f"p{i}", 30 * i, "screwdriver" if i % 2 else "gripper", ()) for i in range(8)]
@@ -67,7 +63,6 @@ def test_large_plan_uses_the_heuristic():
         optimize(random_plan(70, seed=2), method="exact")
 
 
-@pytest.mark.skipif(not HAS_PLANNER, reason="glare.planning is not there yet")
 @pytest.mark.parametrize("name", ["bolted_plate", "shaft_bearings", "pen", "stack"])
 def test_optimised_example_plans_still_validate(name):
     from glare.planning import plan

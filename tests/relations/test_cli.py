@@ -50,7 +50,7 @@ def test_clearance_series_decides_the_loose_shaft(tmp_path):
 
 
 def test_learned_relations_come_from_the_shipped_model(tmp_path):
-    pytest.importorskip("torch")
+    pytest.importorskip("torch", reason="learned relations need the optional [learn] extra")
     out = tmp_path / "learned.json"
     assert main(["relations", str(examples.path("stack")), "--learned", "-o", str(out)]) == 0
     model = read_relations(out, examples.load("stack"))

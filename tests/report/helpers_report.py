@@ -8,7 +8,6 @@ import trimesh
 from glare.model import Assembly, Part, Plan, Primitive, Step
 
 DATA = Path(__file__).parent / "data"
-FAKES = str(Path(__file__).parent / "fakes.py")
 
 
 def box_part(name, size, center) -> Part:

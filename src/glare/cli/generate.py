@@ -2,36 +2,63 @@
 
 from __future__ import annotations
 
+import argparse
 import time
 from collections import Counter
 from pathlib import Path
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
+from typing import TYPE_CHECKING
 
 from . import command, console
+
+if TYPE_CHECKING:
+    from rich.table import Table
 
 __all__: list[str] = []
 
 
-@command
-def _add_generate(sub) -> None:
+def _family(name: str) -> str:
+    """``--family``, checked against the generator's families (imported here, not at start)."""
     from ..generate.families import FAMILIES
 
-    listing = "; ".join(f"{f.name} ({f.parts[0]}-{f.parts[1]} parts): {f.description}" for f in FAMILIES.values())
+    if name != "all" and name not in FAMILIES:
+        choices = ", ".join(repr(n) for n in ("all", *FAMILIES))
+        raise argparse.ArgumentTypeError(f"invalid choice: {name!r} (choose from {choices})")
+    return name
+
+
+class _HelpWithFamilies(argparse.Action):
+    """``glare generate -h``: the family list needs the generator imported, so only then."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from ..generate.families import FAMILIES
+
+        parser.description += " Families: " + "; ".join(
+            f"{f.name} ({f.parts[0]}-{f.parts[1]} parts): {f.description}" for f in FAMILIES.values())
+        parser.print_help()
+        parser.exit()
+
+
+@command
+def _add_generate(sub) -> None:
     p = sub.add_parser(
-        "generate",
+        "generate", add_help=False,
         help="generate assemblies with ground truth (STEP, meshes, true relations and sequence)",
         description=(
             "Generate COUNT assemblies of a family (or of all families, round robin) into folder DIR. Each gets "
             "DIR/<name>/<name>.step (one named solid per part), meshes/<part>.obj (world frame), relations.json "
             "(true relations, glare.relations/1) and truth.json (one feasible disassembly sequence, glare.truth/1); "
             "DIR/index.csv lists them. Every assembly is self-checked (no overlaps, no floating parts, the true "
-            "sequence sweeps free) and the run is deterministic for a seed. Families: " + listing
+            "sequence sweeps free) and the run is deterministic for a seed."
         ),
     )
-    p.add_argument("--family", default="all", choices=["all", *FAMILIES],
-                   help="family to generate, or all (default; 2-60 parts unless --parts-min/--parts-max say otherwise)")
+    p.add_argument("-h", "--help", action=_HelpWithFamilies, help="show this help message and exit")
+    p.add_argument("--family", default="all", type=_family, metavar="FAMILY",
+                   help="family to generate (listed below), or all (default; 2-60 parts unless "
+                        "--parts-min/--parts-max say otherwise)")
     p.add_argument("--count", type=int, default=10, help="number of assemblies (default 10)")
     p.add_argument("--seed", type=int, default=0, help="corpus seed (default 0)")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR", help="folder to write into")
@@ -46,19 +73,19 @@ def _add_generate(sub) -> None:
 def _cmd_generate(args) -> int:
     from ..generate import generate_corpus
 
+    from .progress import progress_bar
+
     rows = []
     variants = 0
     start = time.perf_counter()
-    columns = (TextColumn("[bold]generate"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-               TextColumn("{task.description}"))
-    with Progress(*columns, console=console, transient=False) as progress:
-        task = progress.add_task("", total=args.count)
+    with progress_bar("generate") as progress:
+        progress(0, args.count, "")
         for item in generate_corpus(args.output, args.family, args.count, args.seed, parts_min=args.parts_min,
                                     parts_max=args.parts_max, tolerance_variants=args.tolerance_variants,
                                     workers=args.workers):
             rows.append(item.row)
             variants += item.variants
-            progress.update(task, advance=1, description=f"{item.row['name']} ({item.row['parts']} parts)")
+            progress(len(rows), args.count, f"{item.row['name']} ({item.row['parts']} parts)")
     elapsed = time.perf_counter() - start
     console.print(_summary(rows, variants, elapsed))
     console.print(f"wrote {len(rows)} assemblies to {args.output} (index: {args.output / 'index.csv'})")
@@ -66,6 +93,8 @@ def _cmd_generate(args) -> int:
 
 
 def _summary(rows, variants: int, elapsed: float) -> Table:
+    from rich.table import Table
+
     table = Table(title=f"{len(rows)} assemblies in {elapsed:.1f} s" + (f", {variants} tolerance variants" if variants else ""))
     for column in ("family", "assemblies", "parts min-max", "congruent", "concentric", "screwed", "interlocked"):
         table.add_column(column, justify="left" if column == "family" else "right")

@@ -4,18 +4,14 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from rich.table import Table
-
-from .. import examples
-from ..errors import UnsupportedFormatError
-from ..io.loader import export_glb, load_assembly
-from ..io.meshes import write_mesh_folder
-from ..io.relations_json import write_relations
-from ..geometry.overlap import DEEP_SHARE, deep_overlaps
-from ..io.summary import SHOWN_WARNINGS, part_summaries, warning_lines
-from ..model.assembly import Assembly
 from . import command, console
+
+if TYPE_CHECKING:
+    from rich.table import Table
+
+    from ..model.assembly import Assembly
 
 __all__ = ["info_table"]
 
@@ -28,6 +24,10 @@ def _fmt(x: float) -> str:
 
 def info_table(assembly: Assembly) -> Table:
     """A rich table with one row per part and a totals row."""
+    from rich.table import Table
+
+    from ..io.summary import part_summaries
+
     rows = part_summaries(assembly)
     table = Table(title=f"{assembly.name}: {len(rows)} parts ({assembly.units})", title_justify="left")
     table.add_column("part", no_wrap=True, min_width=min(max(len(r.name) for r in rows), 40))
@@ -58,6 +58,10 @@ def info_table(assembly: Assembly) -> Table:
 
 def _export(assembly: Assembly, out: Path, fmt: str, source: Path | None = None) -> list[Path]:
     """Write `assembly` as ``step`` (a copy of its STEP source), ``glb`` or ``obj`` (a folder)."""
+    from ..errors import UnsupportedFormatError
+    from ..io.loader import export_glb
+    from ..io.meshes import write_mesh_folder
+
     if fmt == "glb":
         return [export_glb(assembly, out / f"{assembly.name}.glb")]
     if fmt == "obj":
@@ -87,6 +91,10 @@ def _add_info(sub) -> None:
 
 
 def _cmd_info(args) -> int:
+    from ..geometry.overlap import DEEP_SHARE, deep_overlaps
+    from ..io.loader import load_assembly
+    from ..io.summary import SHOWN_WARNINGS, warning_lines
+
     assembly = load_assembly(args.path, deflection=args.deflection)
     console.print(info_table(assembly))
     for line in warning_lines(assembly):
@@ -116,6 +124,11 @@ def _add_examples(sub) -> None:
 
 
 def _cmd_examples(args) -> int:
+    from rich.table import Table
+
+    from .. import examples
+    from ..io.relations_json import write_relations
+
     if args.name is None:
         table = Table(title="built-in examples", title_justify="left")
         table.add_column("name")
@@ -149,6 +162,10 @@ def _add_export(sub) -> None:
 
 
 def _cmd_export(args) -> int:
+    from ..errors import UnsupportedFormatError
+    from ..io.loader import export_glb, load_assembly
+    from ..io.meshes import write_mesh_folder
+
     assembly = load_assembly(args.path)
     suffix = args.out.suffix.lower()
     if suffix == ".glb":
@@ -173,34 +190,29 @@ def _add_demo(sub) -> None:
 
 
 def _cmd_demo(args) -> int:
+    from .. import examples
+    from ..io.loader import export_glb
     from ..io.plan_json import write_plan
-    from ..optimization import optimize
-    from ..planning import plan
-    from ..verify import validate
-    from ..relations import extract_relations
-    from ..report import write_plan_report
+    from ..io.relations_json import write_relations
+    from ..pipeline import run
     from .plan import steps_table
+    from .progress import progress_bar
 
     assembly = examples.load(args.name)
     console.print(info_table(assembly))
-    with console.status("extracting relations"):
-        relations = extract_relations(assembly)
+    out = args.output
+    with progress_bar("demo") as progress:
+        result = run(assembly, optimize=True, report=out / "report", progress=progress)
+    relations, plan = result.relations, result.final
     counts = ", ".join(f"{n} {t}" for t, n in relations.counts().items())
     console.print(f"relations: {counts}; threaded: {', '.join(sorted(relations.threaded)) or 'none'}")
-    with console.status("planning"):
-        result = optimize(plan(assembly, relations), assembly)
-    with console.status("validating"):
-        verdict = validate(assembly, result)
-    console.print(steps_table(result))
-    console.print(f"robot time {result.cost.total_s:.1f} s ({result.cost.method}"
-                  f"{', proven optimal' if result.cost.optimal else ''}); "
-                  f"validator: {'[green]valid[/]' if verdict.valid else '[red]INVALID[/]'}")
-    out = args.output
+    console.print(steps_table(plan))
+    console.print(f"robot time {plan.cost.total_s:.1f} s ({plan.cost.method}"
+                  f"{', proven optimal' if plan.cost.optimal else ''}); "
+                  f"validator: {'[green]valid[/]' if result.valid else '[red]INVALID[/]'}")
     written = [write_relations(relations, out / f"{args.name}.relations.json"),
-               write_plan(result, out / f"{args.name}.plan.json"),
-               export_glb(assembly, out / f"{args.name}.glb")]
-    with console.status("rendering the report"):
-        written.append(write_plan_report(assembly, result, out / "report", relations))
+               write_plan(plan, out / f"{args.name}.plan.json"),
+               export_glb(assembly, out / f"{args.name}.glb"), result.report_index]
     for path in written:
         console.print(f"wrote {path}", highlight=False)
-    return 0 if result.success and verdict.valid else 3
+    return 0 if result.success else 3

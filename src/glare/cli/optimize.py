@@ -1,19 +1,19 @@
 """``glare optimize``: reorder a plan's steps for minimum robot time.
 
-``glare plan --optimize`` reuses :func:`add_robot_arguments`, :func:`optimize_for_args`
-and :func:`print_cost_change` from here.
+``glare plan --optimize`` reuses :func:`add_robot_arguments` and :func:`print_cost_change`
+from here.
 """
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from rich.table import Table
-
-from ..model.plan import Cost, Plan
 from . import command, console
-from .plan import plan_hook
+
+if TYPE_CHECKING:
+    from ..model.plan import Cost, Plan
 
 __all__ = ["add_robot_arguments", "optimize_for_args", "print_cost_change"]
 
@@ -40,6 +40,8 @@ def optimize_for_args(plan: Plan, args: argparse.Namespace, assembly=None) -> tu
 
 def print_cost_change(before: Cost, after: Cost) -> None:
     """Table of robot time before and after optimisation."""
+    from rich.table import Table
+
     table = Table(title="robot time [s]")
     for name in ("order", "motion", "tool changes", "total", "method", "optimal"):
         table.add_column(name, justify="left" if name in ("order", "method") else "right")
@@ -96,20 +98,3 @@ def _cmd_optimize(args) -> int:
     print_cost_change(before, result.cost)
     console.print(f"wrote {output}")
     return 0
-
-
-def _add_plan_optimize(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--optimize", action="store_true",
-                        help="reorder the steps for minimum robot time (see `glare optimize`)")
-    add_robot_arguments(parser)
-
-
-def _apply_plan_optimize(args: argparse.Namespace, assembly, plan: Plan, relations) -> Plan:
-    if not args.optimize or not plan.steps:
-        return plan
-    before, optimised = optimize_for_args(plan, args, assembly)
-    print_cost_change(before, optimised.cost)
-    return optimised
-
-
-plan_hook(_add_plan_optimize, _apply_plan_optimize)

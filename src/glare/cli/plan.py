@@ -1,40 +1,28 @@
 """``glare plan`` and ``glare validate``.
 
-Other groups extend ``glare plan`` (``--optimize``, ``--report``) with :func:`plan_hook`: a
-hook adds its arguments to the parser and gets the plan after planning, before it is written.
+``glare plan`` is one :func:`glare.pipeline.run`: load, relations, plan, and with
+``--optimize`` and ``--report`` the optimiser and the pictures; this module only maps the
+options and prints the result.
 """
 
 from __future__ import annotations
 
-import time
-from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
-
-from ..errors import InputError
-from ..io.loader import load_assembly
-from ..io.plan_json import read_plan, write_plan
-from ..io.relations_json import read_relations
-from ..model.assembly import Assembly
-from ..model.plan import Plan, PrimitiveType, direction_label
-from ..tolerances import TOLERANCES
 from . import command, console, err_console
 
-__all__ = ["plan_hook", "steps_table", "unremoved_table", "PLAN_HOOKS", "exclude_parts", "print_warnings"]
+if TYPE_CHECKING:
+    from rich.table import Table
 
-#: Registered ``(add_arguments(parser), apply(args, assembly, plan, relations) -> Plan)`` pairs, run in order.
-PLAN_HOOKS: list[tuple] = []
+    from ..model.plan import Plan
 
-
-def plan_hook(add_arguments, apply) -> None:
-    """Extend ``glare plan``: `add_arguments(parser)` declares options, `apply(args, assembly,
-    plan, relations)` returns the plan to write (an optimised one, say) and may print or write more."""
-    PLAN_HOOKS.append((add_arguments, apply))
+__all__ = ["steps_table", "unremoved_table", "print_warnings"]
 
 
 def _primitives(step) -> str:
+    from ..model.plan import PrimitiveType
+
     out = []
     for p in step.primitives:
         if p.type is PrimitiveType.TWIST:
@@ -48,6 +36,10 @@ def _primitives(step) -> str:
 
 def steps_table(plan: Plan) -> Table:
     """One row per removal: level, part, sdof, direction, distance, tool, primitives."""
+    from rich.table import Table
+
+    from ..model.plan import direction_label
+
     table = Table(title=f"{plan.assembly_name}: {len(plan.steps)} of {len(plan.parts)} parts removed "
                         f"({'success' if plan.success else 'incomplete'})", title_justify="left")
     for name, justify in (("#", "right"), ("level", "right"), ("part", "left"), ("sdof", "left"),
@@ -64,6 +56,8 @@ def steps_table(plan: Plan) -> Table:
 
 def unremoved_table(plan: Plan) -> Table:
     """One row per part left in place: its sdof, why, and what blocked each direction tried."""
+    from rich.table import Table
+
     table = Table(title="parts not removed", title_justify="left")
     table.add_column("part", no_wrap=True)
     table.add_column("sdof")
@@ -76,19 +70,6 @@ def unremoved_table(plan: Plan) -> Table:
     return table
 
 
-def exclude_parts(assembly: Assembly, names) -> Assembly:
-    """`assembly` without the parts `names` (``--exclude``); unknown names raise UnknownPartError."""
-    names = list(names)
-    if not names:
-        return assembly
-    for name in names:
-        assembly.part(name)
-    kept = [n for n in assembly.names if n not in set(names)]
-    if not kept:
-        raise InputError(f"--exclude leaves no part of {assembly.name!r} to plan; exclude fewer parts")
-    return assembly.subset(kept)
-
-
 def print_warnings(warnings, limit: int = 8) -> None:
     """The reader's and planner's warnings, the first `limit` of them, on stderr."""
     for line in list(warnings)[:limit]:
@@ -99,6 +80,8 @@ def print_warnings(warnings, limit: int = 8) -> None:
 
 
 def _tolerances(cls: str | None):
+    from ..tolerances import TOLERANCES
+
     return TOLERANCES if cls is None else TOLERANCES.with_class(cls)
 
 
@@ -123,55 +106,52 @@ def _add_plan(sub) -> None:
                    help="only the directions the relations allow (the paper's mode; no whole-sphere fallback)")
     p.add_argument("--exclude", action="append", default=[], metavar="NAME",
                    help="leave part NAME out of the plan (a design variant, a broken part); repeatable")
-    for add_arguments, _ in PLAN_HOOKS:
-        add_arguments(p)
+    from .optimize import add_robot_arguments
+
+    p.add_argument("--optimize", action="store_true",
+                   help="reorder the steps for minimum robot time (see `glare optimize`)")
+    add_robot_arguments(p)
+    p.add_argument("--report", type=Path, metavar="DIR",
+                   help="also write pictures and index.html of the plan into DIR")
     p.set_defaults(func=_cmd_plan)
 
 
 def _cmd_plan(args) -> int:
-    from ..planning import plan
+    from ..io.plan_json import write_plan
+    from ..pipeline import run
+    from .progress import progress_bar
 
-    tolerances = _tolerances(args.tolerance)
-    assembly = load_assembly(args.path)
-    full = assembly
-    assembly = exclude_parts(assembly, args.exclude)
-    relations_s = 0.0
-    if args.relations:
-        relations = read_relations(args.relations, full).without_parts(args.exclude)
-    else:
-        from ..relations import extract_relations
+    robot = None
+    if args.optimize and args.robot is not None:
+        from ..optimization import load_robot
 
-        with console.status("extracting relations"):
-            t0 = time.perf_counter()
-            relations = extract_relations(assembly, tolerances=tolerances)
-            relations_s = time.perf_counter() - t0
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=err_console, transient=True) as bar:
-        task = bar.add_task("planning", total=len(assembly))
+        robot = load_robot(args.robot)
+    with progress_bar("plan") as progress:
+        result = run(args.path, relations=args.relations or "extract", tolerances=_tolerances(args.tolerance),
+                     exclude=args.exclude, strict=args.strict, interference=args.interference, seed=args.seed,
+                     n_directions=args.directions, optimize=args.optimize, robot=robot, method=args.method,
+                     validate=False, report=args.report, progress=progress)
+    if result.optimized is not None:
+        from ..optimization import sequence_cost
+        from .optimize import print_cost_change
 
-        def progress(done, total, part):
-            bar.update(task, completed=done, description=f"removed {part}")
-
-        result = plan(assembly, relations, tolerances=tolerances, interference=args.interference, seed=args.seed,
-                      n_directions=args.directions, fallback=not args.strict, progress=progress)
-    if relations_s:
-        timings = result.timings
-        result = replace(result, timings=replace(timings, relations_s=relations_s, total_s=timings.total_s + relations_s))
-    for _, apply in PLAN_HOOKS:
-        result = apply(args, assembly, result, relations)
-    output = args.output or Path(f"{assembly.name}.plan.json")
-    write_plan(result, output)
-    print_warnings(result.warnings)
-    console.print(steps_table(result))
-    if result.unremoved:
-        console.print(unremoved_table(result))
-    if result.interfering:
-        pairs = ", ".join(f"{a}/{b}" for a, b in result.interfering[:8])
-        more = f" and {len(result.interfering) - 8} more" if len(result.interfering) > 8 else ""
-        console.print(f"[yellow]{len(result.interfering)} pairs overlap at rest[/] (judged by new penetration only): "
+        print_cost_change(sequence_cost(result.plan, None, result.assembly, robot=robot), result.optimized.cost)
+    if result.report_index is not None:
+        console.print(f"wrote {result.report_index}", highlight=False)
+    plan = result.final
+    output = args.output or Path(f"{result.assembly.name}.plan.json")
+    write_plan(plan, output)
+    print_warnings(plan.warnings)
+    console.print(steps_table(plan))
+    if plan.unremoved:
+        console.print(unremoved_table(plan))
+    if plan.interfering:
+        pairs = ", ".join(f"{a}/{b}" for a, b in plan.interfering[:8])
+        more = f" and {len(plan.interfering) - 8} more" if len(plan.interfering) > 8 else ""
+        console.print(f"[yellow]{len(plan.interfering)} pairs overlap at rest[/] (judged by new penetration only): "
                       f"{pairs}{more}", highlight=False)
     console.print(f"wrote {output}", highlight=False)
-    return 0 if result.success else 3
+    return 0 if plan.success else 3
 
 
 @command
@@ -196,6 +176,9 @@ def _add_validate(sub) -> None:
 
 
 def _cmd_validate(args) -> int:
+    from ..errors import InputError
+    from ..io.loader import load_assembly
+    from ..io.plan_json import read_plan
     from ..verify import validate
 
     if args.interference < 0:

@@ -5,10 +5,12 @@ from __future__ import annotations
 from collections import defaultdict
 from pathlib import Path
 
-from rich.table import Table
+from typing import TYPE_CHECKING
 
-from ..errors import InputError
 from . import command, console
+
+if TYPE_CHECKING:
+    from rich.table import Table
 
 __all__: list[str] = []
 
@@ -46,6 +48,8 @@ def _add_relations(sub) -> None:
 
 
 def _table(model) -> Table:
+    from rich.table import Table
+
     rows: dict[tuple[str, str], dict[str, list]] = defaultdict(lambda: defaultdict(list))
     for r in model.relations:
         rows[tuple(sorted(r.parts))][r.type.value].append(r)
@@ -62,6 +66,7 @@ def _table(model) -> Table:
 def _cmd_relations(args) -> int:
     from dataclasses import replace
 
+    from ..errors import InputError
     from ..io import load_assembly, write_relations
     from ..relations import extract_relations
     from ..tolerances import TOLERANCES

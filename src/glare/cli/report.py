@@ -5,11 +5,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-from rich.table import Table
-
 from . import command, console
-from .plan import plan_hook
 
 __all__: list[str] = []
 
@@ -97,8 +93,9 @@ def _add_bench(sub) -> None:
 
 
 def _cmd_bench(args) -> int:
-    from ..report.benchmark import BenchOptions, discover_all, run
-    from ..report.statistics import bucket_table, write_report
+    from ..bench import BenchOptions, discover_all, run
+    from ..bench.statistics import bucket_table, write_report
+    from .progress import progress_bar
 
     options = BenchOptions(timeout_s=args.timeout, memory_mb=args.memory,
                            relations=args.relations,
@@ -106,20 +103,9 @@ def _cmd_bench(args) -> int:
                            planner=args.planner, validator=args.validator)
     cases = discover_all(args.source)
     console.print(f"{len(cases)} assemblies under {', '.join(map(str, args.source))}")
-    progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                        TextColumn("ETA"), TimeRemainingColumn(), TextColumn("{task.fields[info]}"), console=console)
-    with progress:
-        task = progress.add_task("bench", total=None, info="")
-
-        def report(event, value):
-            if event == "start":
-                progress.update(task, total=value)
-            else:
-                mark = "[green]ok[/]" if value.get("success") else f"[red]{value.get('status')}[/]"
-                progress.update(task, advance=1, info=f"{value['name']} {mark} {value.get('wall_s', 0):.1f}s")
-
+    with progress_bar("bench") as progress:
         records = run(args.source, args.output, workers=args.workers, options=options, ray=args.ray,
-                      resume=not args.fresh, progress=report, cases=cases)
+                      resume=not args.fresh, progress=progress, cases=cases)
     md, page = write_report(args.output)
     _print_buckets(bucket_table(records), f"{args.output}")
     console.print(f"wrote {md} and {page}")
@@ -131,6 +117,8 @@ def _f(value, digits=2) -> str:
 
 
 def _print_buckets(rows, title) -> None:
+    from rich.table import Table
+
     table = Table(title=title)
     for col in ("parts", "n", "success", "rate", "median plan s", "median wall s", "timeouts", "errors"):
         table.add_column(col, justify="right")
@@ -154,8 +142,10 @@ def _add_compare(sub) -> None:
 
 
 def _cmd_compare(args) -> int:
+    from rich.table import Table
+
+    from ..bench.statistics import compare_runs
     from ..errors import MissingPathError
-    from ..report.statistics import compare_runs
 
     for folder in (args.a, args.b):
         if not (folder / "results.jsonl").is_file() and not (folder.is_file() and folder.suffix == ".jsonl"):
@@ -219,7 +209,9 @@ def _add_blocking(sub) -> None:
 
 def _cmd_blocking(args) -> int:
     from ..io import load_assembly
-    from ..report.blocking import blocking_graphs, read_directions, score_blocking, write_blocking_graphs
+    from rich.table import Table
+
+    from ..planning.blocking import blocking_graphs, read_directions, score_blocking, write_blocking_graphs
 
     assembly = load_assembly(args.path)
     directions = read_directions(args.directions) if args.directions else None
@@ -254,21 +246,3 @@ def _cmd_blocking(args) -> int:
                           f"(in truth: {'yes' if d['in_truth'] else 'no'}; blocks at the small tolerance: "
                           f"{'yes' if d['at_small'] else 'no'}, at the large: {'yes' if d['at_large'] else 'no'})")
     return 0
-
-
-def _add_plan_report(parser) -> None:
-    parser.add_argument("--report", type=Path, metavar="DIR",
-                        help="also write pictures and index.html of the plan into DIR")
-
-
-def _apply_plan_report(args, assembly, plan, relations):
-    if args.report is not None:
-        from ..report import write_plan_report
-
-        with console.status("rendering the report"):
-            index = write_plan_report(assembly, plan, args.report, relations)
-        console.print(f"wrote {index}", highlight=False)
-    return plan
-
-
-plan_hook(_add_plan_report, _apply_plan_report)

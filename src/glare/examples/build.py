@@ -4,7 +4,7 @@ Run ``python -m glare.examples.build`` after changing a parameter here; it rewri
 ``<name>.step`` (one named solid per part, written through XCAF so the names survive) and
 ``<name>.relations.json`` (the true relations in ``glare.relations/1``) for every generated
 example. The files are committed, so loading an example needs neither build123d nor this
-module.
+module; build123d comes with the ``dev`` extra (``pip install 'glare-planner[dev]'``).
 
 Every generated assembly is exact: parts touch on coincident faces and never overlap.
 Clearance holes have a real radial clearance; a screw's shank has the radius of its threaded
@@ -24,7 +24,13 @@ import math
 from pathlib import Path
 
 import numpy as np
-from build123d import Align, Box, Cylinder, Location, Plane, Polygon, Pos, RegularPolygon, extrude
+
+from ..errors import MissingDependencyError
+
+try:
+    from build123d import Align, Box, Cylinder, Location, Plane, Polygon, Pos, RegularPolygon, extrude
+except ImportError as exc:  # the dev extra: only who rebuilds the examples needs it
+    raise MissingDependencyError("glare.examples.build needs build123d: pip install 'glare-planner[dev]'") from exc
 
 from ..io.relations_json import write_relations
 from ..io.step import write_step

@@ -41,14 +41,12 @@ import numpy as np
 from ..errors import ConfigError, EmptyAssemblyError, MissingPathError
 from ..model.assembly import Assembly, Part
 from ..tolerances import mm_per_unit
+from .formats import GALLERY_FILE
 from .meshes import read_scene_file
 from .step import read_step, unique_name
 from .step_folder import merge_notes
 
 __all__ = ["read_gallery_assembly", "transform_matrix", "GALLERY_FILE"]
-
-#: The file that marks a folder as a Fusion 360 Gallery assembly.
-GALLERY_FILE = "assembly.json"
 
 #: Lengths of the data set (assembly.json and OBJ files) are centimetres: mm per cm.
 _MM_PER_CM = mm_per_unit("cm")

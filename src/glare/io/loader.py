@@ -21,14 +21,21 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from typing import TYPE_CHECKING
+
 from ..errors import MissingPathError, UnsupportedFormatError
-from ..model.assembly import Assembly
-from . import gallery, meshes, step, step_folder
+from .formats import GALLERY_FILE, MESH_SUFFIXES, SCENE_SUFFIXES, STEP_SUFFIXES
+
+if TYPE_CHECKING:
+    from ..model.assembly import Assembly
 
 __all__ = ["load_assembly", "export_glb", "SUPPORTED"]
 
 #: Suffixes :func:`load_assembly` reads as single files.
-SUPPORTED = step.STEP_SUFFIXES + meshes.SCENE_SUFFIXES
+SUPPORTED = STEP_SUFFIXES + SCENE_SUFFIXES
+
+# The readers are imported when their format turns up: the STEP ones load OpenCascade
+# (most of a second), which a mesh folder never needs.
 
 
 def load_assembly(path, *, deflection: float = 0.002, angular_deflection: float = 0.3) -> Assembly:
@@ -71,10 +78,14 @@ def load_assembly(path, *, deflection: float = 0.002, angular_deflection: float 
     if path.is_dir():
         return _read_folder(path, deflection=deflection, angular_deflection=angular_deflection)
     suffix = path.suffix.lower()
-    if suffix in step.STEP_SUFFIXES:
-        return step.read_step(path, deflection=deflection, angular_deflection=angular_deflection)
-    if suffix in meshes.SCENE_SUFFIXES:
-        return meshes.read_scene_file(path)
+    if suffix in STEP_SUFFIXES:
+        from .step import read_step
+
+        return read_step(path, deflection=deflection, angular_deflection=angular_deflection)
+    if suffix in SCENE_SUFFIXES:
+        from .meshes import read_scene_file
+
+        return read_scene_file(path)
     raise UnsupportedFormatError(
         f"{path} has the extension {suffix or '(none)'!r}, which glare cannot read; "
         f"use one of {', '.join(SUPPORTED)} or a folder of per-part STEP or mesh files"
@@ -84,12 +95,16 @@ def load_assembly(path, *, deflection: float = 0.002, angular_deflection: float 
 def _read_folder(path: Path, *, deflection: float, angular_deflection: float) -> Assembly:
     """Pick the folder reader by a marker file (ASAP's config.json, the gallery's assembly.json),
     else by the suffixes of the files in it."""
+    from . import meshes, step_folder
+
     if (path / "config.json").is_file():
         return meshes.read_asap_folder(path)
-    if (path / gallery.GALLERY_FILE).is_file():
-        return gallery.read_gallery_assembly(path, deflection=deflection, angular_deflection=angular_deflection)
+    if (path / GALLERY_FILE).is_file():
+        from .gallery import read_gallery_assembly
+
+        return read_gallery_assembly(path, deflection=deflection, angular_deflection=angular_deflection)
     steps = step_folder.step_files(path)
-    mesh_files = sorted(p for p in path.iterdir() if p.is_file() and p.suffix.lower() in meshes.MESH_SUFFIXES)
+    mesh_files = sorted(p for p in path.iterdir() if p.is_file() and p.suffix.lower() in MESH_SUFFIXES)
     if steps and mesh_files:
         raise UnsupportedFormatError(
             f"folder {path} mixes STEP files ({_some(steps)}) and meshes ({_some(mesh_files)}); glare reads a folder "
@@ -106,4 +121,6 @@ def _some(files: list[Path]) -> str:
 
 def export_glb(assembly: Assembly, path) -> Path:
     """Write `assembly` as a binary glTF with one named node per part (world frame)."""
-    return meshes.write_glb(assembly, path)
+    from .meshes import write_glb
+
+    return write_glb(assembly, path)

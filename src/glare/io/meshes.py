@@ -35,6 +35,7 @@ from ..errors import (
 )
 from ..model.assembly import Assembly, Part
 from .atomic import atomic_write_bytes
+from .formats import MESH_SUFFIXES, SCENE_SUFFIXES
 
 __all__ = [
     "MESH_SUFFIXES", "SCENE_SUFFIXES",
@@ -44,10 +45,6 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: Suffixes of per-part mesh files in a folder.
-MESH_SUFFIXES = (".obj", ".stl", ".ply")
-#: Suffixes of single files read as a whole assembly.
-SCENE_SUFFIXES = (".glb", ".gltf", ".obj", ".stl", ".ply")
 
 
 def _load_scene(path: Path) -> trimesh.Scene:

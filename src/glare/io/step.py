@@ -46,12 +46,11 @@ from OCP.collections import Sequence_TCollection_AsciiString, Sequence_TDF_Label
 from ..errors import CorruptCadError, DuplicatePartError, EmptyAssemblyError, InputError, MissingPathError
 from ..model.assembly import Assembly, Face, Part, SurfaceType
 from .canonical import recognize, surface_fields
+from .formats import STEP_SUFFIXES
 
 __all__ = ["read_step", "write_step", "shape_to_part", "unique_name", "STEP_SUFFIXES"]
 
 log = logging.getLogger(__name__)
-
-STEP_SUFFIXES = (".step", ".stp")
 
 _SURFACE_TYPES = {
     GeomAbs_SurfaceType.GeomAbs_Plane: SurfaceType.PLANE,

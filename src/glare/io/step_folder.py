@@ -15,7 +15,7 @@ from pathlib import Path
 
 from ..errors import DuplicatePartError, EmptyAssemblyError
 from ..model.assembly import Assembly
-from .step import STEP_SUFFIXES, read_step
+from .formats import STEP_SUFFIXES
 
 __all__ = ["read_step_folder", "step_files", "merge_notes"]
 
@@ -89,6 +89,8 @@ def read_step_folder(folder, *, deflection: float = 0.002, angular_deflection: f
     CorruptCadError, MissingPathError
         From :func:`~glare.io.step.read_step`, naming the file.
     """
+    from .step import read_step
+
     folder = Path(folder)
     files = step_files(folder)
     if not files:

@@ -8,11 +8,14 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from ..errors import DuplicatePartError, EmptyAssemblyError, InvalidMeshError, UnknownPartError
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = ["SurfaceType", "Face", "Part", "Assembly", "readonly"]
 
@@ -137,6 +140,8 @@ class Part:
     @cached_property
     def mesh(self) -> trimesh.Trimesh:
         """The part as a :class:`trimesh.Trimesh` (built once, not processed, so indices stay)."""
+        import trimesh  # on use: `import glare` and the CLI's start do without it
+
         return trimesh.Trimesh(self.vertices, self.triangles, process=False, validate=False)
 
     @property

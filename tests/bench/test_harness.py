@@ -1,13 +1,16 @@
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 import trimesh
 
 from glare.errors import InputError
-from glare.report.benchmark import BenchOptions, discover, read_results, run
+from glare.bench import BenchOptions, discover, read_results, run
 
-from .helpers_report import DATA, FAKES
+# The pens of FreeCAD-APLAN, shared with tests/report.
+DATA = Path(__file__).parent.parent / "report" / "data"
+FAKES = str(Path(__file__).parent / "fakes.py")
 
 # hang_* sleeps 120 s in the fake planner; the harness must stop it at the timeout.
 OPTIONS = BenchOptions(timeout_s=3, memory_mb=2048, relations="none", planner=f"{FAKES}:plan",
@@ -35,7 +38,7 @@ def corpus(tmp_path_factory):
 def first_run(corpus, tmp_path_factory):
     out = tmp_path_factory.mktemp("results")
     seen = []
-    records = run(corpus, out, workers=2, options=OPTIONS, progress=lambda event, value: seen.append((event, value)))
+    records = run(corpus, out, workers=2, options=OPTIONS, progress=lambda *call: seen.append(call))
     return out, records, seen
 
 
@@ -51,7 +54,9 @@ def test_failures_are_recorded_and_the_rest_finish(first_run):
     assert by["boom_e"]["status"] == "error" and "planner bug" in by["boom_e"]["reason"]
     assert by["corrupt"]["status"] == "error" and "CorruptCadError" in by["corrupt"]["reason"]
     assert by["hog_f"]["status"] == "memory" and "2048 MB" in by["hog_f"]["reason"]
-    assert seen[0] == ("start", 7) and len(seen) == 8
+    assert seen[0] == (0, 7, "") and [done for done, _, _ in seen] == list(range(8))
+    assert {label.split(":")[0] for _, _, label in seen[1:]} == set(by)
+    assert f"hang_d: timeout ({by['hang_d']['wall_s']:.1f} s)" in [label for _, _, label in seen]
     assert (out / by["stack_a"]["plan_file"]).is_file()
     for r in records:
         assert {"wall_s", "stages", "peak_mem_mb", "cost", "relations"} <= set(r)
@@ -60,20 +65,20 @@ def test_failures_are_recorded_and_the_rest_finish(first_run):
 def test_resume_skips_finished_and_reruns_missing(first_run, corpus):
     out, records, _ = first_run
     seen = []
-    again = run(corpus, out, workers=2, options=OPTIONS, progress=lambda e, v: seen.append((e, v)))
-    assert seen == [("start", 0)] and len(again) == 7
+    again = run(corpus, out, workers=2, options=OPTIONS, progress=lambda *call: seen.append(call))
+    assert seen == [(0, 0, "")] and len(again) == 7
     lines = (out / "results.jsonl").read_text().splitlines()
     kept = [line for line in lines if json.loads(line)["name"] != "stack_b"]
     # A line cut short by a killed run is ignored, and that assembly runs again.
     (out / "results.jsonl").write_text("\n".join(kept) + '\n{"name": "stack_b", "sta\n')
     seen.clear()
-    after = run(corpus, out, workers=1, options=OPTIONS, progress=lambda e, v: seen.append((e, v)))
-    assert seen[0] == ("start", 1) and seen[1][1]["name"] == "stack_b"
+    after = run(corpus, out, workers=1, options=OPTIONS, on_record=seen.append)
+    assert [r["name"] for r in seen] == ["stack_b"]
     assert sorted(r["name"] for r in after) == sorted(r["name"] for r in records)
 
 
 def test_ray_gives_the_same_results(corpus, tmp_path, first_run):
-    ray = pytest.importorskip("ray")
+    ray = pytest.importorskip("ray", reason="Ray is the optional [cluster] extra")
     names = ("stack_a", "stack_b", "boom_e")
     cases = [c for c in discover(corpus) if c.name in names]
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.atomic import atomic_write_text as write_text
-from .benchmark import read_results
+from .harness import read_results
 
 __all__ = [
     "BUCKETS", "bucket_of", "bucket_table", "stage_table", "relation_table", "blocking_table", "compare_runs",

@@ -2,7 +2,7 @@ import json
 
 import pytest
 
-from glare.report.statistics import bucket_of, bucket_table, compare_runs, relation_table, stage_table, write_report
+from glare.bench.statistics import bucket_of, bucket_table, compare_runs, relation_table, stage_table, write_report
 
 
 def _record(name, parts, status="ok", plan_s=1.0, wall_s=2.0, **extra):

@@ -1,8 +1,8 @@
-"""Child process of ``glare bench``: ``python -m glare.report.worker JOB RESULT READY``.
+"""Child process of ``glare bench``: ``python -m glare.bench.worker JOB RESULT READY``.
 
 Reads a pickled ``(Case, BenchOptions)`` from JOB, applies the memory limit before
 anything heavy is imported, imports glare's stages and touches READY (the parent starts
-the assembly's clock then), runs :func:`glare.report.benchmark.run_case`, and writes the
+the assembly's clock then), runs :func:`glare.bench.case.run_case`, and writes the
 pickled record to RESULT (through a temporary name, so a half-written record is never
 read). The exit code is 0 whenever a record was written, whatever the assembly did.
 """
@@ -18,11 +18,14 @@ def main(argv=None) -> int:
     job, result, ready = (argv or sys.argv[1:])[:3]
     with open(job, "rb") as f:
         case, options = pickle.load(f)
-    from .benchmark import _limit_memory
+    from .isolation import _limit_memory
 
     _limit_memory(options.memory_mb)
-    from .. import io, relations  # noqa: F401 - imported before the clock starts
-    from .benchmark import run_case
+    # Imported before the clock starts, so no assembly's time includes them: the readers
+    # (glare.io imports them on first use) and relation extraction.
+    from .. import relations  # noqa: F401
+    from ..io import meshes, step  # noqa: F401
+    from .case import run_case
 
     with open(ready, "w"):
         pass

@@ -1,0 +1,308 @@
+"""The whole pipeline in one call: load -> relations -> plan -> optimise -> verify -> report.
+
+:func:`run` is what ``glare plan``, ``glare bench``, the annotator's re-plan and the bench
+scripts call; each stage is the public function of its package, imported when it runs, so
+a run that skips a stage never imports it (no OpenCascade for meshes, no torch without
+learned relations).
+
+Examples
+--------
+>>> from glare.pipeline import run
+>>> result = run("example:stack", optimize=True)
+>>> result.success, [s.part for s in result.final.steps]
+(True, ['top', 'middle', 'bottom'])
+>>> sorted(result.timings)
+['load_s', 'optimize_s', 'plan_s', 'relations_s', 'validate_s']
+"""
+
+from __future__ import annotations
+
+import enum
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .errors import InputError
+from .tolerances import TOLERANCES, Tolerances
+
+if TYPE_CHECKING:
+    from .model.assembly import Assembly
+    from .model.plan import Plan
+    from .model.relation import RelationalModel
+    from .optimization import Robot
+
+__all__ = ["run", "Result", "RelationsSource", "exclude_parts"]
+
+#: glare.plan's lattice size, the default of :func:`run`'s `n_directions`.
+_N_DIRECTIONS = 200
+
+
+class RelationsSource(enum.StrEnum):
+    """Where :func:`run` takes the relations from when it is not given them."""
+
+    EXTRACT = "extract"
+    """:func:`glare.extract_relations` at the run's tolerances."""
+    LEARNED = "learned"
+    """:func:`glare.learning.extract_learned_relations` with the shipped model (extra ``[learn]``)."""
+    NONE = "none"
+    """An empty relational model: geometry alone decides."""
+
+
+@dataclass(frozen=True, slots=True)
+class Result:
+    """What :func:`run` produced, stage by stage.
+
+    Attributes
+    ----------
+    assembly : Assembly
+        As loaded, without the excluded parts.
+    relations : RelationalModel or None
+        What the planner was given (None: the planner chose its own).
+    plan : Plan
+        The planner's plan, in its order. When :func:`run` computed the relations, its
+        ``timings.relations_s`` is theirs and ``timings.total_s`` includes it.
+    optimized : Plan or None
+        The plan reordered by :func:`glare.optimize`; None when not optimised (not asked,
+        or no step to order).
+    validation : ValidationReport or None
+        The validator's verdict on :attr:`final`; None when not validated.
+    report_index : Path or None
+        ``index.html`` of the plan report, when one was written.
+    timings : dict of str to float
+        Wall seconds per stage that ran: ``load_s`` (when `run` loaded the assembly),
+        ``relations_s``, ``plan_s``, ``optimize_s``, ``validate_s``, ``report_s``.
+    warnings : tuple of str
+        The reader's and planner's warnings (the plan's).
+    """
+
+    assembly: Assembly
+    relations: RelationalModel | None
+    plan: Plan
+    optimized: Plan | None = None
+    validation: Any = None
+    report_index: Path | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def final(self) -> Plan:
+        """The optimised plan when there is one, else the planner's."""
+        return self.plan if self.optimized is None else self.optimized
+
+    @property
+    def valid(self) -> bool | None:
+        """The validator's verdict; None when the plan was not validated."""
+        return None if self.validation is None else bool(self.validation.valid)
+
+    @property
+    def success(self) -> bool:
+        """Every part removed, and the validator (when it ran) accepts the plan."""
+        return bool(self.final.success) and self.valid is not False
+
+
+def exclude_parts(assembly: Assembly, names: Sequence[str]) -> Assembly:
+    """`assembly` without the parts `names`.
+
+    Raises
+    ------
+    UnknownPartError
+        If a name is not a part of `assembly`.
+    InputError
+        If no part would be left.
+    """
+    names = list(names)
+    if not names:
+        return assembly
+    for name in names:
+        assembly.part(name)
+    kept = [n for n in assembly.names if n not in set(names)]
+    if not kept:
+        raise InputError(f"--exclude leaves no part of {assembly.name!r} to plan; exclude fewer parts")
+    return assembly.subset(kept)
+
+
+def run(
+    source,
+    *,
+    relations: RelationsSource | str | os.PathLike | RelationalModel | None = RelationsSource.EXTRACT,
+    tolerances: Tolerances = TOLERANCES,
+    exclude: Sequence[str] = (),
+    strict: bool = False,
+    interference: float = 0.0,
+    n_directions: int = _N_DIRECTIONS,
+    seed: int = 0,
+    planner: Callable | None = None,
+    optimize: bool = False,
+    robot: Robot | None = None,
+    method: str = "auto",
+    validate: bool = True,
+    validate_partial: bool = True,
+    validator: Callable | None = None,
+    report: str | os.PathLike | None = None,
+    progress: Callable[[int, int | None, str], None] | None = None,
+) -> Result:
+    """Load an assembly, take or compute its relations, plan, optimise, validate and report.
+
+    Parameters
+    ----------
+    source : path, str or Assembly
+        What :func:`glare.load_assembly` reads (a STEP file, a folder, ``example:NAME``),
+        or an assembly already in memory (then no ``load_s``).
+    relations : RelationsSource, str, path, RelationalModel or None
+        ``"extract"`` (default), ``"learned"`` or ``"none"`` (see :class:`RelationsSource`);
+        a :class:`~pathlib.Path` to a ``glare.relations/1`` file, read against the whole
+        assembly and then without the excluded parts; a model in memory, used as given; or
+        None, handed to the planner as is (glare.plan then extracts them itself and times
+        them in its ``timings.relations_s``; another planner decides).
+    tolerances : Tolerances
+        For relation extraction and glare's planner.
+    exclude : sequence of str
+        Parts left out of the plan (``glare plan --exclude``).
+    strict : bool
+        Only the directions the relations allow: glare.plan with ``fallback=False``.
+    interference : float
+        Overlap depth (assembly units) glare's planner ignores.
+    n_directions : int
+        glare.plan's sphere lattice size per relative space.
+    seed : int
+        Seeds the planner.
+    planner : callable or None
+        ``planner(assembly, relations, seed=seed) -> Plan`` instead of :func:`glare.plan`;
+        `strict`, `interference` and `n_directions` are glare.plan's and cannot go with it.
+    optimize : bool
+        Reorder a plan that has steps with :func:`glare.optimize` (`robot`, `method`).
+    robot : Robot or None
+        Cost model for the optimiser; None for the shipped ``robot.toml``.
+    method : str
+        The optimiser's method: ``auto``, ``exact``, ``heuristic`` or ``nn``.
+    validate : bool
+        Check the final plan with the validator.
+    validate_partial : bool
+        Also check a plan that leaves parts in place (False saves the time where only
+        complete plans count).
+    validator : callable or None
+        ``validator(assembly, plan) -> report with .valid`` instead of
+        :func:`glare.verify.validate` at its defaults.
+    report : path or None
+        Folder for the plan's pictures and ``index.html`` (:func:`glare.report.write_plan_report`).
+    progress : callable or None
+        ``progress(done, total, label)``: ``(0, None, stage)`` as each stage starts, and
+        the planner's ``(removed, parts, "removed PART")`` as it goes.
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    InputError
+        For a `relations` string that is no :class:`RelationsSource`, or glare.plan's
+        options given with another `planner`; and whatever the stages raise (bad files,
+        unknown parts), unchanged.
+    """
+    if planner is not None and (strict or interference or n_directions != _N_DIRECTIONS):
+        raise InputError("strict, interference and n_directions are options of glare.plan; "
+                         "another planner gets only the seed")
+    report_progress = progress or _quiet
+    timings: dict[str, float] = {}
+
+    if isinstance(source, (str, os.PathLike)):
+        from .io.loader import load_assembly
+
+        report_progress(0, None, "loading")
+        t0 = time.perf_counter()
+        full = load_assembly(source)
+        timings["load_s"] = time.perf_counter() - t0
+    else:
+        full = source
+    assembly = exclude_parts(full, exclude)
+
+    t0 = time.perf_counter()
+    model, computed = _relations(relations, full, assembly, exclude, tolerances, report_progress)
+    timings["relations_s"] = time.perf_counter() - t0
+
+    report_progress(0, len(assembly), "planning")
+    t0 = time.perf_counter()
+    if planner is None:
+        from .planning import plan as planner_fn
+
+        def on_removal(done: int, total: int, part: str) -> None:
+            report_progress(done, total, f"removed {part}")
+
+        planned = planner_fn(assembly, model, tolerances=tolerances, interference=interference, seed=seed,
+                             n_directions=n_directions, fallback=not strict,
+                             progress=on_removal if progress else None)
+    else:
+        planned = planner(assembly, model, seed=seed)
+    timings["plan_s"] = time.perf_counter() - t0
+    if computed:
+        planned = replace(planned, timings=replace(planned.timings, relations_s=timings["relations_s"],
+                                                   total_s=planned.timings.total_s + timings["relations_s"]))
+
+    optimized = None
+    if optimize and planned.steps:
+        from .optimization import optimize as optimize_fn
+
+        report_progress(0, None, "optimizing")
+        t0 = time.perf_counter()
+        optimized = optimize_fn(planned, assembly, robot=robot, method=method)
+        timings["optimize_s"] = time.perf_counter() - t0
+    final = planned if optimized is None else optimized
+
+    validation = None
+    if validate and (validate_partial or final.success):
+        if validator is None:
+            from .verify import validate as validator
+
+        report_progress(0, None, "validating")
+        t0 = time.perf_counter()
+        validation = validator(assembly, final)
+        timings["validate_s"] = time.perf_counter() - t0
+
+    index = None
+    if report is not None:
+        from .report.plan_report import write_plan_report
+
+        report_progress(0, None, "rendering the report")
+        t0 = time.perf_counter()
+        index = write_plan_report(assembly, final, report, model)
+        timings["report_s"] = time.perf_counter() - t0
+
+    return Result(assembly, model, planned, optimized, validation, index, timings,
+                  tuple(getattr(planned, "warnings", assembly.warnings)))
+
+
+def _quiet(done: int, total: int | None, label: str) -> None:
+    """The progress callback of a run nobody watches."""
+
+
+def _relations(relations, full: Assembly, assembly: Assembly, exclude: Sequence[str], tolerances: Tolerances,
+               progress) -> tuple[RelationalModel | None, bool]:
+    """(the planner's relations, whether they were computed here)."""
+    from .model.relation import RelationalModel
+
+    if relations is None or isinstance(relations, RelationalModel):
+        return relations, False
+    if isinstance(relations, os.PathLike):
+        from .io.relations_json import read_relations
+
+        return read_relations(relations, full).without_parts(exclude), False
+    try:
+        source = RelationsSource(relations)
+    except ValueError:
+        raise InputError(f"relations must be one of {', '.join(s.value for s in RelationsSource)}, a Path to a "
+                         f"glare.relations/1 file or a RelationalModel, got {relations!r}") from None
+    if source is RelationsSource.NONE:
+        return RelationalModel(), False
+    if source is RelationsSource.LEARNED:
+        from .learning import extract_learned_relations
+
+        progress(0, None, "predicting relations")
+        return extract_learned_relations(assembly, tolerances=tolerances), True
+    from .relations import extract_relations
+
+    progress(0, None, "extracting relations")
+    return extract_relations(assembly, tolerances=tolerances), True

@@ -1,0 +1,56 @@
+"""`import glare`, the CLI's start and mesh input leave the heavy libraries unloaded (issue 16).
+
+Each check runs in a fresh interpreter: this test process has long imported everything.
+"""
+
+import json
+import subprocess
+import sys
+
+import trimesh
+
+HEAVY = ("OCP", "trimesh", "torch", "coal", "matplotlib")
+
+
+def _loaded_after(code: str, modules=HEAVY) -> list[str]:
+    """The modules of `modules` that `code` leaves in sys.modules of a new interpreter."""
+    probe = f"import json, sys\n{code}\nprint(json.dumps([m for m in {tuple(modules)!r} if m in sys.modules]))"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def test_import_glare_and_its_cli_is_light():
+    assert _loaded_after("import glare\nimport glare.cli") == []
+
+
+def test_building_every_subcommand_parser_is_light():
+    # What `glare --help` does before it prints.
+    assert _loaded_after("from glare.cli import build_parser\nbuild_parser().format_help()") == []
+
+
+def test_public_names_resolve_on_first_use():
+    assert _loaded_after("import glare\nassert callable(glare.run) and callable(glare.optimize)") == []
+
+
+def _mesh_folder(folder):
+    folder.mkdir()
+    for i in range(2):
+        box = trimesh.creation.box((1, 1, 1))
+        box.apply_translation((0, 0, 1.0 * i))
+        box.export(folder / f"p{i}.obj")
+    return folder
+
+
+def test_mesh_input_never_imports_opencascade(tmp_path):
+    folder = _mesh_folder(tmp_path / "stack")
+    # Loading a folder and a single file, and the whole pipeline on the folder.
+    code = (f"from glare import load_assembly, run\nload_assembly({str(folder)!r})\n"
+            f"load_assembly({str(folder / 'p0.obj')!r})\nassert run({str(folder)!r}).success")
+    assert "OCP" not in _loaded_after(code)
+
+
+def test_built_in_examples_need_no_build123d():
+    # build123d is the dev extra: the examples are prebuilt under glare/examples/data.
+    code = ("from glare import examples, run\nfor name in examples.names():\n    examples.load(name)\n"
+            "    examples.truth(name)\nassert run('example:stack', optimize=True).success")
+    assert _loaded_after(code, ["build123d"]) == []

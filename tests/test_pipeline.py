@@ -1,0 +1,110 @@
+"""glare.pipeline.run: one call from a path (or an assembly in memory) to a validated plan."""
+
+from pathlib import Path
+
+import pytest
+
+from glare import examples
+from glare.errors import InputError, UnknownPartError
+from glare.io import write_relations
+from glare.model import Plan, RelationalModel
+from glare.pipeline import RelationsSource, Result, run
+
+
+class TestRun:
+    def test_example_end_to_end(self):
+        result = run("example:stack", optimize=True)
+        assert isinstance(result, Result)
+        assert result.success and result.valid and result.final is result.optimized
+        assert [s.part for s in result.plan.steps] == ["top", "middle", "bottom"]
+        assert set(result.timings) == {"load_s", "relations_s", "plan_s", "optimize_s", "validate_s"}
+        assert all(v >= 0 for v in result.timings.values())
+
+    def test_computed_relations_are_timed_in_the_plan(self):
+        result = run("example:stack", validate=False)
+        timings = result.plan.timings
+        assert timings.relations_s == result.timings["relations_s"] > 0
+        assert timings.total_s >= timings.relations_s
+        assert result.validation is None and result.valid is None and result.success
+
+    def test_assembly_and_relations_in_memory(self):
+        assembly, truth = examples.load("stack"), examples.truth("stack")
+        result = run(assembly, relations=truth, strict=True)
+        assert result.assembly is assembly and result.relations is truth
+        assert "load_s" not in result.timings and result.plan.timings.relations_s == 0.0
+        assert result.success
+
+    def test_no_relations_is_an_empty_model(self):
+        result = run("example:stack", relations="none", validate=False)
+        assert isinstance(result.relations, RelationalModel) and len(result.relations) == 0
+
+    def test_none_leaves_the_relations_to_the_planner(self):
+        result = run("example:stack", relations=None, validate=False)
+        assert result.relations is None and result.plan.timings.relations_s > 0
+
+    def test_relations_file_is_read_against_the_whole_assembly(self, tmp_path):
+        path = write_relations(examples.truth("bolted_plate"), tmp_path / "truth.json")
+        result = run("example:bolted_plate", relations=Path(path), exclude=["screw#4"], validate=False)
+        assert "screw#4" not in result.assembly.names and len(result.assembly) == 5
+        assert all("screw#4" not in r.parts for r in result.relations.relations)
+
+    def test_progress_names_each_stage(self):
+        calls = []
+        run("example:stack", optimize=True, progress=lambda *call: calls.append(call))
+        labels = [label for _, _, label in calls]
+        for stage in ("loading", "extracting relations", "planning", "removed top", "optimizing", "validating"):
+            assert stage in labels
+        assert (3, 3, "removed bottom") in calls
+
+    def test_report_is_written(self, tmp_path):
+        result = run("example:stack", validate=False, report=tmp_path / "report")
+        assert result.report_index == tmp_path / "report" / "index.html" and result.report_index.is_file()
+        assert "report_s" in result.timings
+
+
+def _partial_planner(assembly, relations, *, seed=0):
+    """A stand-in planner that gives up at once."""
+    return Plan(assembly.name, assembly.source, tuple(assembly.names), False, seed=seed)
+
+
+class TestOtherPlannerAndValidator:
+    def test_partial_plans_can_skip_validation(self):
+        seen = []
+        result = run("example:stack", planner=_partial_planner, validate_partial=False,
+                     validator=lambda a, p: seen.append(p))
+        assert seen == [] and result.validation is None and not result.success
+
+    def test_validator_is_called_with_the_final_plan(self):
+        seen = []
+
+        class Verdict:
+            valid = False
+
+        def validator(assembly, plan):
+            seen.append(plan)
+            return Verdict()
+
+        result = run("example:stack", optimize=True, validator=validator)
+        assert seen == [result.optimized] and result.valid is False and not result.success
+
+    @pytest.mark.parametrize("option", [{"strict": True}, {"interference": 0.1}, {"n_directions": 50}])
+    def test_glare_plan_options_refused_with_another_planner(self, option):
+        with pytest.raises(InputError, match="options of glare.plan"):
+            run("example:stack", planner=_partial_planner, **option)
+
+
+class TestBadArguments:
+    def test_unknown_relations_source(self):
+        with pytest.raises(InputError, match="relations must be one of extract, learned, none"):
+            run("example:stack", relations="guess")
+
+    def test_relations_sources_are_strings(self):
+        assert [s.value for s in RelationsSource] == ["extract", "learned", "none"]
+
+    def test_exclude_unknown_part(self):
+        with pytest.raises(UnknownPartError):
+            run("example:stack", exclude=["nope"])
+
+    def test_exclude_every_part(self):
+        with pytest.raises(InputError, match="leaves no part"):
+            run("example:stack", exclude=["top", "middle", "bottom"])
