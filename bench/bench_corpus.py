@@ -6,7 +6,7 @@
 
 The corpus is made by a fixed seed inside this script (``--count``, ``--seed``; cached
 under ``bench/.corpus/``), so anyone gets the same assemblies. Every assembly runs through
-:func:`glare.report.benchmark.run` as ``glare bench CORPUS --workers N`` does: a fresh child
+:func:`glare.bench.run` as ``glare bench CORPUS --workers N`` does: a fresh child
 process with a timeout and a memory limit, load, relations (extracted geometrically,
 ``--relations``), plan, optimise, and the independent validator (``glare.validate``).
 Success = every part removed and the validator accepts the plan. Medians are over the
@@ -35,7 +35,7 @@ def _fmt(value, digits: int = 2) -> str:
 
 
 def _tables(records: list[dict]) -> dict[str, str]:
-    from glare.report.statistics import bucket_table
+    from glare.bench.statistics import bucket_table
 
     body = []
     for b in bucket_table(records):
@@ -62,20 +62,19 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="4 assemblies of at most 12 parts (smoke run)")
     parser.add_argument("--results", action="store_true", help="write bench/results/bench_corpus.json and .md")
     args = parser.parse_args(argv)
-    from glare.report.benchmark import BenchOptions, run
+    from glare.bench import BenchOptions, run
 
     folder = corpus(**QUICK_CORPUS) if args.quick else corpus("all", args.count, args.seed)
     options = BenchOptions(timeout_s=args.timeout, relations=args.relations, pictures=False, seed=args.seed,
                            validator="glare:validate")
 
-    def progress(event, item):
-        if event == "done":
-            print(f"  {item['name']:24s} {item.get('parts') or '-':>4} parts  {item['status']:8s} "
-                  f"{item['wall_s']:6.1f} s  {(item.get('reason') or '')[:80]}", flush=True)
+    def show(item):
+        print(f"  {item['name']:24s} {item.get('parts') or '-':>4} parts  {item['status']:8s} "
+              f"{item['wall_s']:6.1f} s  {(item.get('reason') or '')[:80]}", flush=True)
 
     with tempfile.TemporaryDirectory(prefix="glare-bench-corpus-") as tmp:
         out = args.out or Path(tmp)
-        records = run(folder, out, workers=args.workers, options=options, resume=False, progress=progress)
+        records = run(folder, out, workers=args.workers, options=options, resume=False, on_record=show)
     tables = _tables(records)
     print(tables["main"])
     print(tables["failures"])

@@ -4,7 +4,7 @@
     python bench/real_cad.py --results --quick      # the two pens (smoke run)
     python bench/real_cad.py DATA_DIR --timeout 300
 
-Runs :func:`glare.report.benchmark.run` on the folder, as ``glare bench DATA_DIR`` does:
+Runs :func:`glare.bench.run` on the folder, as ``glare bench DATA_DIR`` does:
 each assembly in a fresh child process with a timeout and a memory limit; load,
 relations extracted geometrically, plan, optimise, the independent validator
 (``glare.validate``), and, where FreeCAD-APLAN publishes ground truth (the pens), the
@@ -55,7 +55,7 @@ def main(argv=None) -> int:
     parser.add_argument("--results", action="store_true", help="write bench/results/real_cad.json and .md")
     args = parser.parse_args(argv)
 
-    from glare.report.benchmark import BenchOptions, discover, run
+    from glare.bench import BenchOptions, discover, run
 
     note = shared_note(args.data)
     records, cases = [], []
@@ -66,14 +66,13 @@ def main(argv=None) -> int:
         options = BenchOptions(timeout_s=args.timeout, memory_mb=args.memory, relations="extract", pictures=False,
                                seed=args.seed, validator="glare:validate")
 
-        def progress(event, item):
-            if event == "done":
-                print(f"  {item['name']:44s} {item['status']:8s} {item['wall_s']:6.1f} s "
-                      f"{(item.get('reason') or '')[:90]}", flush=True)
+        def show(item):
+            print(f"  {item['name']:44s} {item['status']:8s} {item['wall_s']:6.1f} s "
+                  f"{(item.get('reason') or '')[:90]}", flush=True)
 
         with tempfile.TemporaryDirectory(prefix="glare-real-cad-") as tmp:
             records = sorted(run(args.data, tmp, workers=args.workers, options=options, resume=False,
-                                 progress=progress, cases=cases), key=lambda r: r["name"])
+                                 on_record=show, cases=cases), key=lambda r: r["name"])
     else:
         print(note)
     header = ["assembly", "loaded", "parts", "warnings", "congruent", "concentric", "screwed", "plan", "validator",
