@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["frame", "box_in_frame", "shadow_overlap"]
+__all__ = ["frame", "box_in_frame"]
 
 
 def frame(direction: np.ndarray) -> np.ndarray:
@@ -37,9 +37,3 @@ def box_in_frame(points: np.ndarray, axes: np.ndarray) -> np.ndarray:
     """(2, 3) min/max of `points` (n, 3) in the frame `axes` (rows u, v, d)."""
     projected = np.asarray(points) @ np.asarray(axes).T
     return np.array([projected.min(axis=0), projected.max(axis=0)])
-
-
-def shadow_overlap(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
-    """Whether two ``(2, 3)`` [min, max] boxes in a direction frame overlap across it (u, v)
-    by more than `gap` (units) on both axes."""
-    return bool(np.all(a[0, :2] < b[1, :2] - gap) and np.all(b[0, :2] < a[1, :2] - gap))

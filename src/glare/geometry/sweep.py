@@ -51,7 +51,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from ..model.assembly import Assembly
 from ..tolerances import TOLERANCES, Tolerances, mm_per_unit
-from .frames import box_in_frame, frame, shadow_overlap
+from .frames import box_in_frame, frame
 from .rays import entering_hits, mesh_scene
 from .sampling import chord_error, inset_samples, inset_vertices
 
@@ -168,6 +168,14 @@ class CollisionWorld:
                 np.asarray(mesh.face_adjacency_edges), unique[counts == 1],
                 chord=min(chord_error(mesh), tolerances.linear(part.diagonal * mm) / mm),
             )
+        #: part names in assembly order, and each one's index
+        self.names = list(self.bodies)
+        self.index = {name: k for k, name in enumerate(self.names)}
+        self._name_array = np.array(self.names)
+        hulls = [self.bodies[n].hull for n in self.names]
+        self._hull_points = np.vstack(hulls)
+        self._hull_starts = np.cumsum([0] + [len(h) for h in hulls[:-1]]).astype(np.int64)
+        self._frame_boxes: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         #: interfering pair -> {part: (its pair-specific inset vertices, their BVH)} for the
         #: part(s) shrunk for that pair
         self.allowance: dict[frozenset, dict[str, tuple[np.ndarray, coal.BVHModelOBBRSS]]] = {}
@@ -256,10 +264,11 @@ class CollisionWorld:
             pair = frozenset((a.name, b.name))
             if pair in self.interfering:
                 continue
-            result = coal.DistanceResult()
-            gap = coal.distance(a.bvh, identity, b.bvh, identity, coal.DistanceRequest(), result)
+            # Closer than the margin is a collision for coal, cheaper to answer than a distance.
             # The shrunk meshes are 2 × shrink further apart than the parts.
-            if gap - 2.0 * self.shrink < a.chord + b.chord:
+            request = coal.CollisionRequest()
+            request.security_margin = a.chord + b.chord + 2.0 * self.shrink
+            if coal.collide(a.bvh, identity, b.bvh, identity, request, coal.CollisionResult()):
                 self.allowance[pair] = {body.name: self._tessellation_inset(body) for body in (a, b)}
                 pairs.add(pair)
         return frozenset(pairs)
@@ -316,22 +325,35 @@ class CollisionWorld:
         return frozenset((a, b)) in self.interfering
 
     # -- geometry in a direction frame --------------------------------------------------------
-    def box_in(self, name: str, axes: np.ndarray) -> np.ndarray:
-        """(2, 3) min/max of part `name` in the frame `axes` (rows u, v, d)."""
-        return box_in_frame(self.bodies[name].hull, axes)
+    def boxes_in(self, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``lo, hi`` (n, 3) of every part (in :attr:`names` order) in the frame of the unit
+        `direction` (rows u, v, d of :func:`frame`): one product over all convex hulls, kept
+        for the last directions asked (a try and its step sweep the same ones)."""
+        key = tuple(np.round(direction, 12))
+        if key not in self._frame_boxes:
+            if len(self._frame_boxes) > 256:
+                self._frame_boxes.clear()
+            projected = self._hull_points @ frame(direction).T
+            self._frame_boxes[key] = (np.minimum.reduceat(projected, self._hull_starts, axis=0),
+                                      np.maximum.reduceat(projected, self._hull_starts, axis=0))
+        return self._frame_boxes[key]
+
+    def _ahead(self, part: str, d: np.ndarray, obstacles, margin: float):
+        """Indices of `obstacles` whose box shadow overlaps `part`'s and that reach further along
+        `d` than `part`'s back plus `margin`, with their ``lo, hi`` boxes and `part`'s."""
+        lo, hi = self.boxes_in(d)
+        own = self.index[part]
+        found = np.fromiter((self.index[n] for n in obstacles if n != part), dtype=np.int64)
+        gap = self.contact
+        keep = (np.all(lo[found, :2] < hi[own, :2] - gap, axis=1) & np.all(lo[own, :2] < hi[found, :2] - gap, axis=1)
+                & (hi[found, 2] > lo[own, 2] + margin))
+        return found[keep], lo, hi, own
 
     def clear_distance(self, part: str, direction, obstacles) -> float:
         """Travel along `direction` until `part` is past every obstacle whose shadow it overlaps."""
-        axes = frame(direction)
-        own = self.box_in(part, axes)
-        distance = 0.0
-        for name in obstacles:
-            if name == part:
-                continue
-            box = self.box_in(name, axes)
-            if shadow_overlap(own, box, self.contact) and box[1, 2] > own[0, 2]:
-                distance = max(distance, box[1, 2] - own[0, 2])
-        return distance
+        d = np.asarray(direction, dtype=np.float64)
+        found, lo, hi, own = self._ahead(part, d / np.linalg.norm(d), obstacles, 0.0)
+        return float(max(np.max(hi[found, 2] - lo[own, 2], initial=0.0), 0.0))
 
     # -- sweeps ----------------------------------------------------------------------------
     def sweep(self, part: str, direction, obstacles, *, stop_at_first: bool = False) -> Sweep:
@@ -353,25 +375,19 @@ class CollisionWorld:
         """
         d = np.asarray(direction, dtype=np.float64)
         d = d / np.linalg.norm(d)
-        axes = frame(d)
-        own = self.box_in(part, axes)
-        ahead = []
-        for name in obstacles:
-            if name == part:
-                continue
-            box = self.box_in(name, axes)
-            if shadow_overlap(own, box, self.contact) and box[1, 2] > own[0, 2] + self.contact:
-                ahead.append((box[0, 2] - own[1, 2], name, box[1, 2] - own[0, 2]))
+        found, lo, hi, own = self._ahead(part, d, obstacles, self.contact)
+        start = lo[found, 2] - hi[own, 2]
+        ends = hi[found, 2] - lo[own, 2]
         # Nearest obstacles first: blockers are usually close, so stop_at_first returns early.
-        ahead.sort()
+        order = np.lexsort((self._name_array[found], start))
         blockers = []
-        distance = max((end for _, _, end in ahead), default=0.0)
-        for _, name, end in ahead:
-            if self._pair_hits(part, name, d, end + self.contact):
+        for k in order:
+            name = self.names[found[k]]
+            if self._pair_hits(part, name, d, float(ends[k]) + self.contact):
                 blockers.append(name)
                 if stop_at_first:
                     break
-        return Sweep(not blockers, tuple(sorted(blockers)), float(distance))
+        return Sweep(not blockers, tuple(sorted(blockers)), float(np.max(ends, initial=0.0)))
 
     def _swept(self, part: str, d: np.ndarray, vertices=None, tag: str = "") -> coal.BVHModelOBBRSS | None:
         """BVH of the silhouette of `part` (shrunk) swept along `d` across the whole assembly:

@@ -167,6 +167,7 @@ class _Planner:
         rng = np.random.default_rng(seed)
         self.samples = {p.name: surface_samples(p.mesh, n_samples, int(rng.integers(2**31))) for p in assembly.parts}
         self.cache: dict[tuple[str, str], _Try] = {}
+        self.costs: dict[tuple[str, frozenset], int] = {}
         self.volume = {p.name: float(np.prod(p.bounds[1] - p.bounds[0])) for p in assembly.parts}
         self.own_directions = {p.name: _own_directions(p.mesh, tolerances) for p in assembly.parts}
         self.cos_angle = np.cos(np.radians(tolerances.angle_deg))
@@ -226,11 +227,13 @@ class _Planner:
         return result
 
     # -- the step ---------------------------------------------------------------------------
-    def step(self, index, part, level, subgraph, outcome: _Try, rels: list[Relation], tried_before) -> Step:
+    def step(self, index, part, level, subgraph, outcome: _Try, rels: list[Relation], tried_before, gone) -> Step:
         d = outcome.direction
         space = outcome.space
         t0 = time.perf_counter()
-        after = self.world.sweep(part, d, [n for n in self.assembly.names if n != part]).blockers
+        # The parts that must be gone first: the try found `d` free of every part in place at
+        # the start of this round, so only those removed in earlier rounds can be among them.
+        after = self.world.sweep(part, d, gone).blockers
         self.times["collision_s"] += time.perf_counter() - t0
         primitives = []
         tool = "gripper"
@@ -303,8 +306,7 @@ class _Planner:
             bases = {max(comp, key=lambda p: (self.volume[p], p)) for comp in self._touching(state) if len(comp) > 1}
             order = []
             for comp in queue:
-                costs = {p: relative_space(p, [r for r in rels if p in r.parts], n_directions=6,
-                                           tolerances=self.tolerances).sdof.cost for p in comp}
+                costs = {p: self._cost(p, [r for r in rels if p in r.parts]) for p in comp}
                 order += [(subgraph_ids[frozenset(comp)], p) for p in sorted(comp, key=lambda p: (costs[p], p))]
             removed: list[tuple[str, int, _Try, list]] = []
             tiers = [("relations", [x for x in order if x[1] not in supports and x[1] not in bases]),
@@ -325,8 +327,9 @@ class _Planner:
                     break
             if not removed:
                 break
+            gone = [n for n in names if n not in state]
             for part, sg, outcome, tried in removed:
-                steps.append(self.step(len(steps), part, level, sg, outcome, rels, tried))
+                steps.append(self.step(len(steps), part, level, sg, outcome, rels, tried, gone))
                 if self.progress is not None:
                     self.progress(len(steps), total, part)
             for part, *_ in removed:
@@ -348,6 +351,14 @@ class _Planner:
             interfering=tuple(sorted(tuple(sorted(p)) for p in self.world.interfering)),
             deep_overlaps=tuple(deep), warnings=tuple(warnings),
         )
+
+    def _cost(self, part: str, own: list[Relation]) -> int:
+        """Connection cost of `part`'s sdof under the relations `own` it still has; it changes
+        only when a partner leaves, so it is kept per set of relations."""
+        key = (part, frozenset(id(r) for r in own))
+        if key not in self.costs:
+            self.costs[key] = relative_space(part, own, n_directions=6, tolerances=self.tolerances).sdof.cost
+        return self.costs[key]
 
     def _touching(self, state: set[str]) -> list[list[str]]:
         """Groups of parts in place whose bounding boxes touch (within the contact tolerance):
