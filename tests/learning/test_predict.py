@@ -113,25 +113,45 @@ def test_thread_cue_decides_the_axial_type(pair_names, said, expected):
 
 class TestThreadCue:
     @staticmethod
-    def _face(radius, is_hole, helical=False):
-        from glare.model.assembly import Face
+    def _parts(name, a, b):
+        assembly = examples.load(name)
+        return assembly.part(a), assembly.part(b)
 
-        return Face(0, "cylinder", 1.0, (0, 1), np.zeros(3), np.array([0, 0, 1.0]), radius, is_hole, helical)
+    @staticmethod
+    def _faces(parts, shaft_r, bore_r, helical):
+        """The pair's cylinder faces, resized: (bore on the second part, shaft on the first)."""
+        from dataclasses import replace
 
-    @pytest.mark.parametrize("shaft_r, bore_r, helical, expected", [
-        (3.0, 3.0, False, "screwed"),        # M6 in a bore of the same diameter
-        (3.0, 2.5, False, "screwed"),        # M6 in a bore at its minor diameter
-        (3.0, 3.3, False, "concentric"),     # ISO 273 clearance hole
-        (4.294, 4.294, False, None),         # a tight fit at no ISO size: the network decides
-        (4.294, 4.294, True, "screwed"),     # a modelled thread
+        shaft = next(f for f in parts[0].faces if f.surface.value == "cylinder" and not f.is_hole)
+        bore = next(f for f in parts[1].faces if f.surface.value == "cylinder" and f.is_hole)
+        return replace(bore, radius=bore_r), replace(shaft, radius=shaft_r, helical=helical)
+
+    @pytest.mark.parametrize("shaft_r, bore_r, helical, parts, expected", [
+        (2.5, 2.5, False, ("bolted_plate", "screw", "base"), "screwed"),       # M5 hex bolt, same-size bore
+        (2.5, 2.2, False, ("bolted_plate", "screw", "base"), "screwed"),       # bore at the minor diameter
+        (2.5, 2.7, False, ("bolted_plate", "screw", "plate"), "concentric"),   # ISO 273 clearance hole
+        (2.5, 2.5, False, ("peg_in_hole", "peg", "block"), None),              # M5 size, but no fastener shape
+        (2.4, 2.4, False, ("bolted_plate", "screw", "base"), None),            # a tight fit at no ISO size
+        (2.4, 2.4, True, ("peg_in_hole", "peg", "block"), "screwed"),          # a modelled thread
     ])
-    def test_cases(self, shaft_r, bore_r, helical, expected):
+    def test_cases(self, shaft_r, bore_r, helical, parts, expected):
         from glare.learning.predict import _thread_cue
 
-        cue = _thread_cue((self._face(bore_r, True), self._face(shaft_r, False, helical)))
+        pair = self._parts(*parts)
+        cue = _thread_cue(self._faces(pair, shaft_r, bore_r, helical), pair)
         assert (cue.value if cue is not None else None) == expected
 
     def test_without_faces_the_network_decides(self):
         from glare.learning.predict import _thread_cue
 
-        assert _thread_cue((None, self._face(3.0, False))) is None
+        pair = self._parts("bolted_plate", "screw", "base")
+        assert _thread_cue((None, self._faces(pair, 2.5, 2.5, False)[1]), pair) is None
+
+    def test_the_hexagon_must_be_round_the_axis(self):
+        from glare.learning.predict import _has_hexagon
+
+        screw = examples.load("bolted_plate").part("screw")
+        shaft = next(f for f in screw.faces if f.surface.value == "cylinder")
+        axis = shaft.direction / np.linalg.norm(shaft.direction)
+        assert _has_hexagon(screw, axis, shaft.origin)
+        assert not _has_hexagon(screw, axis, shaft.origin + 3.0 * np.cross(axis, [1.0, 0, 0]))

@@ -12,7 +12,7 @@ and minus, along its relation: 4 classes x 2 parts x 2 signs = 16 variants per p
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -180,32 +180,36 @@ def augmentation_offsets(assembly: Assembly, relations: Sequence[Relation], a: s
     return out
 
 
-def candidate_pairs(assembly: Assembly, margin: float | None = None) -> list[tuple[str, str]]:
+def candidate_pairs(assembly: Assembly, margin: float | Callable[[Part, Part], float] | None = None
+                    ) -> list[tuple[str, str]]:
     """Part pairs whose surfaces come closer than `margin` (a cheap vertex test).
 
     Parameters
     ----------
-    margin : float, optional
-        Assembly units; default 1 % of the assembly diagonal.
+    margin : float or callable(Part, Part) -> float, optional
+        Assembly units, for every pair or per pair; default 1 % of the assembly diagonal.
 
     Returns
     -------
     list of (str, str)
         In assembly order.
     """
-    margin = 0.01 * assembly.diagonal if margin is None else margin
+    if margin is None:
+        margin = 0.01 * assembly.diagonal
+    margin_of = margin if callable(margin) else (lambda a, b: margin)
     parts = list(assembly.parts)
     bounds = np.array([p.bounds for p in parts])                  # (p, 2, 3)
     trees: dict[int, cKDTree] = {}
     out = []
     for i in range(len(parts)):
         for j in range(i + 1, len(parts)):
-            if np.any(bounds[i, 0] > bounds[j, 1] + margin) or np.any(bounds[j, 0] > bounds[i, 1] + margin):
+            m = float(margin_of(parts[i], parts[j]))
+            if np.any(bounds[i, 0] > bounds[j, 1] + m) or np.any(bounds[j, 0] > bounds[i, 1] + m):
                 continue
             for idx in (i, j):
                 if idx not in trees:
                     trees[idx] = cKDTree(_dense_points(parts[idx]))
-            dist, _ = trees[i].query(trees[j].data, distance_upper_bound=margin)
+            dist, _ = trees[i].query(trees[j].data, distance_upper_bound=m)
             if np.isfinite(dist).any():
                 out.append((parts[i].name, parts[j].name))
     return out

@@ -22,7 +22,7 @@ B-rep faces (or mesh patches) to check against:
 - an axial proposal between two bores, or two shafts, is dropped;
 - screwed or concentric comes from the faces' thread evidence where there is some
   (:func:`_thread_cue`: a helical face, a clearance gap, a zero gap at an ISO 261
-  diameter), else from the class with the larger mean probability over both groups.
+  diameter on a part with a fastener's hexagon), else from the class with the larger mean probability over both groups.
 
 Each relation carries the network's confidence: the mean probability of its class over
 the points that made it (for axial relations, of either axial class, since the type
@@ -47,7 +47,7 @@ from scipy.spatial import cKDTree
 from ..model.assembly import Assembly, Part, SurfaceType
 from ..relations.threads import ISO_METRIC_COARSE
 from ..model.relation import Region, Relation, RelationalModel, RelationSource, RelationType
-from ..tolerances import TOLERANCES, Tolerances, tolerance
+from ..tolerances import TOLERANCES, Tolerances
 from .pairs import Pair, candidate_pairs, sample_pair
 
 __all__ = ["DEFAULT_MODEL", "relations_from_labels", "extract_learned_relations", "evaluate_relations", "facet_ids"]
@@ -331,7 +331,7 @@ def _axial(pair: Pair, probs: np.ndarray, labels: np.ndarray, axis_tol: float, p
                np.linalg.norm((centre - o) - ((centre - o) @ a) * a) <= axis_tol for a, o in used):
             continue   # the same axis again: one relation per axis and pair
         used.append((axis, centre))
-        relation = _axial_relation(pair, probs, ga, gb, ra, rb, axis, centre, (fa, fb), part_centroids)
+        relation = _axial_relation(pair, probs, ga, gb, ra, rb, axis, centre, (fa, fb), parts, part_centroids)
         relations.append((relation, _shaft(pair, ga, gb, axis, centre)))
     return relations
 
@@ -356,15 +356,48 @@ def _boxes_overlap(pa: np.ndarray, pb: np.ndarray, axis: np.ndarray, centre: np.
     return bool(np.all(a.min(axis=0) <= b.max(axis=0) + pad) and np.all(b.min(axis=0) <= a.max(axis=0) + pad))
 
 
-def _thread_cue(faces: tuple) -> RelationType | None:
+def _has_hexagon(part: Part, axis: np.ndarray, centre: np.ndarray) -> bool:
+    """True when six planar faces of `part` form a regular hexagon round the axis: the
+    flats of a hex head or nut, or the socket of a cap screw (a fastener's shape)."""
+    flats = []
+    for f in part.faces:
+        if f.surface is not SurfaceType.PLANE or abs(float(f.direction @ axis)) > 0.02:
+            continue
+        rel = f.origin - centre
+        distance = abs(float(rel @ f.direction))            # the flat's distance from the axis
+        flats.append((f.direction, distance))
+    if len(flats) < 6:
+        return False
+    u, v = _basis(axis)
+    angles = np.array([math.atan2(n @ v, n @ u) for n, _ in flats])
+    distances = np.array([d for _, d in flats])
+    for i in range(len(flats)):
+        # Normals 60 degrees apart at one distance from the axis, all six of them.
+        phase = np.mod(angles - angles[i] + math.pi / 6, math.pi / 3) - math.pi / 6
+        same = (np.abs(phase) < math.radians(2.0)) & (np.abs(distances - distances[i]) <= 0.02 * distances[i])
+        sector = np.round(np.mod(angles[same] - angles[i], 2 * math.pi) / (math.pi / 3)).astype(int) % 6
+        if distances[i] > 0 and len(set(sector.tolist())) == 6:
+            return True
+    return False
+
+
+def _thread_cue(faces: tuple, parts: tuple[Part, Part] | None = None) -> RelationType | None:
     """What the two cylinder faces of an axial contact say about a thread, if anything.
 
     A modelled thread (helical face) is screwed. CAD draws a thread as a shaft at its
     nominal ISO diameter in a bore of the same diameter (or of the minor diameter, which
     is smaller), so a bore wider than the shaft by more than 1 % of its diameter is a
     clearance fit: concentric. A zero or negative gap at an ISO 261 nominal diameter is
-    screwed. Anything else (no B-rep faces, a tight fit at another diameter) is left to
-    the network.
+    screwed when one of the two `parts` has a fastener's hexagon round that axis (hex
+    head, nut, socket); round metric sizes alone are common in turned parts too (a pen's
+    body and cap). Anything else is left to the network.
+
+    Parameters
+    ----------
+    faces : (Face or None, Face or None)
+        The cylinder faces the two sides' points lie on.
+    parts : (Part, Part), optional
+        The two parts, for the hexagon; without them a tight ISO fit is left to the network.
     """
     if any(f is not None and f.helical for f in faces):
         return RelationType.SCREWED
@@ -374,20 +407,23 @@ def _thread_cue(faces: tuple) -> RelationType | None:
     diameter, gap = 2.0 * shaft.radius, bore.radius - shaft.radius
     if gap > 0.01 * diameter:
         return RelationType.CONCENTRIC
-    if np.min(np.abs(_ISO_NOMINAL - diameter)) <= max(0.05, 0.005 * diameter):   # CAD draws nominal sizes
+    iso = np.min(np.abs(_ISO_NOMINAL - diameter)) <= max(0.05, 0.005 * diameter)   # CAD draws nominal sizes
+    axis = shaft.direction / np.linalg.norm(shaft.direction)
+    if iso and parts is not None and any(_has_hexagon(p, axis, shaft.origin) for p in parts):
         return RelationType.SCREWED
     return None
 
 
 def _axial_relation(pair: Pair, probs: np.ndarray, ga: np.ndarray, gb: np.ndarray, ra: float, rb: float,
-                    axis: np.ndarray, centre: np.ndarray, faces: tuple,
+                    axis: np.ndarray, centre: np.ndarray, faces: tuple, parts: dict[str, Part],
                     part_centroids: dict[str, np.ndarray]) -> Relation:
     a, b = pair.names[0][0], pair.names[1][0]
     rows = np.concatenate([ga, gb])
     p_con, p_scr = float(probs[rows, 2].mean()), float(probs[rows, 3].mean())
     # The network finds the contact; the faces' own thread evidence, where there is any,
     # outranks its screwed/concentric vote (it calls most tapped holes concentric).
-    kind = _thread_cue(faces) or (RelationType.SCREWED if p_scr > p_con else RelationType.CONCENTRIC)
+    kind = (_thread_cue(faces, (parts[a], parts[b]))
+            or (RelationType.SCREWED if p_scr > p_con else RelationType.CONCENTRIC))
     # The axis sign: the way a leaves b, taken as from b's centroid towards a's.
     if (part_centroids[a] - part_centroids[b]) @ axis < 0:
         axis = -axis
@@ -419,8 +455,10 @@ def relations_from_labels(assembly: Assembly, pair: Pair, probs: np.ndarray, *,
     probs : (n, 4) float or (n,) int
         Class probabilities per point, or hard labels (treated as probability 1).
     tolerances : Tolerances
-        Planes may be apart, and axes off, by the ISO 2768 class v bound of the smaller
-        part plus ``fit_clearance``, so displaced CAD still yields its relations.
+        Planes may be apart by the ISO 2768 deviation (class ``iso_class``, as for
+        geometric extraction) of the larger part, and axes off by that of the smaller,
+        plus ``fit_clearance``: either part may be the one displaced, by the bound of its
+        own size.
 
     Returns
     -------
@@ -439,13 +477,15 @@ def _extract(assembly: Assembly, pair: Pair, probs: np.ndarray,
     labels = probs.argmax(axis=1)
     names = (pair.names[0][0], pair.names[1][0])
     parts = {n: assembly.part(n) for n in names}
-    smallest = min(p.diagonal for p in parts.values())
-    slack = tolerance(smallest, "v") + tolerances.fit_clearance
+    # Either part may be the one displaced, by the bound of its own size: planes may lie
+    # apart by the larger part's deviation; axes stay within the smaller one's.
+    plane_slack = tolerances.linear(max(p.diagonal for p in parts.values())) + tolerances.fit_clearance
+    axis_slack = tolerances.linear(min(p.diagonal for p in parts.values())) + tolerances.fit_clearance
     facets = {n: facet_ids(p) for n, p in parts.items()}
     centroids = {n: p.vertices.mean(axis=0) for n, p in parts.items()}
-    axial = _axial(pair, probs, labels, slack, parts, centroids)
+    axial = _axial(pair, probs, labels, axis_slack, parts, centroids)
     threaded = {shaft for r, shaft in axial if r.type is RelationType.SCREWED}
-    return _congruent(pair, probs, labels, slack, facets, parts) + [r for r, _ in axial], threaded
+    return _congruent(pair, probs, labels, plane_slack, facets, parts) + [r for r, _ in axial], threaded
 
 
 def extract_learned_relations(assembly: Assembly, model_path=None, *, segmenter=None,
@@ -463,8 +503,8 @@ def extract_learned_relations(assembly: Assembly, model_path=None, *, segmenter=
         An estimator in memory instead of `model_path`.
     tolerances : Tolerances
     pairs : sequence of (str, str), optional
-        Part pairs to examine; default all pairs closer than the ISO 2768 class v bound
-        plus ``fit_clearance``.
+        Part pairs to examine; default all pairs closer than the ISO 2768 deviation
+        (class ``tolerances.iso_class``) of the larger part plus ``fit_clearance``.
     seed : int
         Seeds the point sampling.
     batch_size : int
@@ -491,8 +531,9 @@ def extract_learned_relations(assembly: Assembly, model_path=None, *, segmenter=
     seg._check_fitted()
     config = seg.sample_config_
     if pairs is None:
-        median = float(np.median([p.diagonal for p in assembly.parts]))
-        pairs = candidate_pairs(assembly, margin=tolerance(median, "v") + tolerances.fit_clearance)
+        # A part displaced by the deviation of its own size still has its contacts examined.
+        pairs = candidate_pairs(assembly, margin=lambda a, b: tolerances.linear(max(a.diagonal, b.diagonal))
+                                + tolerances.fit_clearance)
     rng = np.random.default_rng(seed)
     relations: list[Relation] = []
     threaded: set[str] = set()
