@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from playwright import sync_api
 
 from glare import examples
 from glare.annotate import AnnotationSession, AnnotatorApp
@@ -27,7 +28,6 @@ from glare.model import Plan, Relation, Step, SurfaceType
 
 from .helpers import face_where, serving, tilted_case
 
-sync_api = pytest.importorskip("playwright.sync_api", reason="the browser test needs playwright: pip install playwright==1.65.2")
 
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
@@ -140,14 +140,13 @@ def test_review_pick_thread_and_save_in_chromium(tmp_path, bolted_plate):
 
 
 def test_fix_a_relation_and_replan_in_chromium(tmp_path):
-    pytest.importorskip("glare.planning", reason="re-planning needs the planner (glare.planning)")
     from glare.planning import plan
 
     assembly, _, broken = tilted_case()
     relations_file = write_relations(broken, tmp_path / "tilted.relations.json")
     session = AnnotationSession.open(assembly, relations_file, plan=plan(assembly, broken, fallback=False))
     errors: list[str] = []
-    with serving(AnnotatorApp(session, tmp_path, {"fallback": False})) as url, sync_api.sync_playwright() as pw:
+    with serving(AnnotatorApp(session, tmp_path, strict=True)) as url, sync_api.sync_playwright() as pw:
         browser, page = _open(pw, url, errors)
         try:
             assert page.inner_text("#failure-title").startswith("Planning failed")
@@ -247,22 +246,25 @@ def test_a_tab_of_another_assembly_on_the_same_port_is_refused_and_the_file_kept
 
 
 def _peg_plate_plan(assembly, relations):
-    planning = pytest.importorskip("glare.planning", reason="the step-through needs a plan (glare.planning)")
-    plan = planning.plan(assembly, relations)
+    from glare.planning import plan as make_plan
+
+    plan = make_plan(assembly, relations)
     assert plan.success, plan.unremoved
     return plan
 
 
 def test_the_headline_gives_the_validators_reason_for_a_refuted_plan(tmp_path, assembly, relations_file, monkeypatch):
-    from glare.verify import validate
+    from types import SimpleNamespace
 
-    import glare.annotate.failure as failure
+    import glare.pipeline
+    from glare.verify import validate
 
     # A planner that claims success by lifting the plate through the block resting on it.
     up = (0.0, 0.0, 1.0)
     bad = Plan("peg_plate", "", tuple(assembly.names), True, (
         Step(0, "plate", 0, "free", up, 60.0), Step(1, "block", 0, "free", up, 30.0), Step(2, "peg", 0, "free", up, 40.0)))
-    monkeypatch.setattr(failure, "_plan_and_validate", lambda a, r, **options: (bad, validate(a, bad)))
+    monkeypatch.setattr(glare.pipeline, "run",
+                        lambda a, **options: SimpleNamespace(plan=bad, validation=validate(a, bad)))
     errors: list[str] = []
     with serving(AnnotatorApp(AnnotationSession.open(assembly, relations_file), tmp_path)) as url, \
             sync_api.sync_playwright() as pw:

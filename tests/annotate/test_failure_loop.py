@@ -7,13 +7,13 @@ import json
 import numpy as np
 import pytest
 
+from glare import planning
 from glare.annotate import AnnotationSession, AnnotatorApp, failure_report
 from glare.io import write_plan, write_relations
 from glare.model import SurfaceType
 
 from .helpers import call, face_where, serving, tilted_case
 
-planning = pytest.importorskip("glare.planning", reason="re-planning needs the planner (glare.planning)")
 
 
 def test_failure_report_lists_blockers_directions_and_relations():
@@ -34,7 +34,7 @@ def test_replan_after_fixing_a_broken_relation_file_gives_a_valid_plan(tmp_path)
     failed = planning.plan(tilted, broken, fallback=False)
     assert not failed.success
     write_plan(failed, tmp_path / "failed.plan.json")
-    app = AnnotatorApp(AnnotationSession.open(tilted, relations_file), tmp_path, {"fallback": False})
+    app = AnnotatorApp(AnnotationSession.open(tilted, relations_file), tmp_path, strict=True)
     with serving(app) as url:
         status, state, _ = call(url, "POST", "/api/load_plan", {"path": "failed.plan.json"})
         assert status == 200 and not state["failure"]["success"]

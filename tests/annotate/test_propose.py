@@ -173,7 +173,7 @@ def test_faces_without_a_canonical_form_are_refused_with_the_reason():
 
 
 def test_a_modelled_thread_is_refused_with_what_to_pick_instead():
-    b3d = pytest.importorskip("build123d")
+    import build123d as b3d
     from glare.io.step import shape_to_part
 
     helix = b3d.Helix(pitch=1.0, height=6.0, radius=3.0)

@@ -212,18 +212,9 @@ def _jsonable(value):
     return str(value)
 
 
-def _plan_and_validate(assembly: Assembly, relations: RelationalModel, **planner_options):
-    """Plan `assembly` on `relations`, then validate the plan: the whole pipeline re-plan runs."""
-    from ..planning import plan
-    from ..verify import validate
-
-    result = plan(assembly, relations, **planner_options)
-    return result, validate(assembly, result)
-
-
-def replan(assembly: Assembly, relations: RelationalModel, **planner_options) -> tuple[Plan, dict]:
-    """Plan `assembly` with `relations` (and `planner_options` for :func:`glare.planning.plan`)
-    and validate the result.
+def replan(assembly: Assembly, relations: RelationalModel, *, strict: bool = False) -> tuple[Plan, dict]:
+    """Plan `assembly` with `relations` (strictly by them with `strict`) and validate the
+    result: :func:`glare.pipeline.run` on the assembly in memory.
 
     Returns
     -------
@@ -233,8 +224,11 @@ def replan(assembly: Assembly, relations: RelationalModel, **planner_options) ->
         "seconds": float}``; `reasons` are the validator's failures, then the pairs it could
         not judge, one line each.
     """
+    from ..pipeline import run
+
     start = time.perf_counter()
-    result, report = _plan_and_validate(assembly, relations, **planner_options)
+    done = run(assembly, relations=relations, strict=strict)
+    result, report = done.plan, done.validation
     reasons = [str(f) for f in report.failures] + [f"not judged: {u}" for u in report.unjudged]
     return result, {"valid": bool(report.valid), "reasons": reasons, "report": _jsonable(report),
                     "seconds": time.perf_counter() - start}

@@ -79,9 +79,8 @@ class AnnotatorApp:
     session : AnnotationSession
     root : Path
         Paths named in requests must resolve inside this folder.
-    planner_options : dict or None
-        Keyword arguments for :func:`glare.planning.plan` on re-plan (``{"fallback": False}``
-        plans strictly by the relations, as the paper does).
+    strict : bool
+        Re-plan strictly by the relations (no whole-sphere fallback), as the paper does.
 
     Attributes
     ----------
@@ -90,8 +89,8 @@ class AnnotatorApp:
         every POST, so a tab from another session (or another site) cannot edit.
     """
 
-    def __init__(self, session: AnnotationSession, root: Path, planner_options: dict | None = None) -> None:
-        self.planner_options = dict(planner_options or {})
+    def __init__(self, session: AnnotationSession, root: Path, strict: bool = False) -> None:
+        self.strict = bool(strict)
         self.session = session
         self.token = secrets.token_urlsafe(18)
         self.root = Path(root).resolve()
@@ -165,7 +164,7 @@ class AnnotatorApp:
                 raise _HttpError(409, "a re-plan is already running; wait for its result")
             try:
                 version = self.session.version
-                new_plan, verdict = replan(self.session.assembly, self.session.model(), **self.planner_options)
+                new_plan, verdict = replan(self.session.assembly, self.session.model(), strict=self.strict)
                 self.session.plan = new_plan
                 self.last_replan = {"version": version, "success": new_plan.success, **verdict}
             finally:

@@ -78,7 +78,7 @@ def _serve(args, assembly, relations_path: Path, lock) -> int:
         session.messages.append(f"{len(initial)} relations extracted from the geometry; Save writes them to {relations_path.name}")
     for note in session.messages:
         console.print(f"[yellow]{note}[/]")
-    server = make_server(AnnotatorApp(session, Path.cwd(), {"fallback": False} if args.strict else None), args.port)
+    server = make_server(AnnotatorApp(session, Path.cwd(), strict=args.strict), args.port)
     host, port = server.server_address[:2]
     console.print(f"GLARE annotator for [bold]{assembly.name}[/] ({len(assembly)} parts, {len(session.model())} relations)")
     console.print(f"editing {session.path}")
