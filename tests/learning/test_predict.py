@@ -155,3 +155,18 @@ class TestThreadCue:
         axis = shaft.direction / np.linalg.norm(shaft.direction)
         assert _has_hexagon(screw, axis, shaft.origin)
         assert not _has_hexagon(screw, axis, shaft.origin + 3.0 * np.cross(axis, [1.0, 0, 0]))
+
+
+def test_both_readings_of_a_pair_give_each_contact_once():
+    from dataclasses import replace
+
+    from glare.learning.predict import _merge_readings
+    from glare.tolerances import TOLERANCES
+
+    assembly, truth = examples.load("bolted_plate"), examples.truth("bolted_plate")
+    congruent, concentric = [r for r in truth.between("screw", "plate")]
+    sure, unsure = replace(concentric, confidence=0.9), replace(concentric, type="screwed", confidence=0.6)
+    merged = _merge_readings([replace(congruent, confidence=0.5), unsure], [sure], assembly, TOLERANCES)
+    assert sorted((r.type.value, r.confidence) for r in merged) == [("concentric", 0.9), ("congruent", 0.5)]
+    moved = replace(congruent, origin=congruent.origin + 10.0 * congruent.direction)
+    assert len(_merge_readings([congruent], [moved], assembly, TOLERANCES)) == 2

@@ -488,6 +488,34 @@ def _extract(assembly: Assembly, pair: Pair, probs: np.ndarray,
     return _congruent(pair, probs, labels, plane_slack, facets, parts) + [r for r, _ in axial], threaded
 
 
+def _merge_readings(first: list[Relation], second: list[Relation], assembly: Assembly,
+                    tolerances: Tolerances) -> list[Relation]:
+    """Relations of one pair read both ways round, each contact once: a relation of the
+    second reading within the pair's slack of one of the first (axial ones whatever their
+    type) replaces it when more confident, else is added."""
+    from dataclasses import replace
+
+    from ..relations.metrics import relation_error
+
+    out = list(first)
+    if not second:
+        return out
+    diagonal = max(assembly.part(n).diagonal for n in second[0].parts)
+    reach = tolerances.linear(diagonal) + tolerances.fit_clearance
+    for r in second:
+        for i, m in enumerate(out):
+            if r.is_axial != m.is_axial or (not r.is_axial and r.type is not m.type):
+                continue
+            err = relation_error(replace(r, type=m.type), m)
+            if err is not None and err[0] <= reach and err[1] <= _AXIS_ANGLE_DEG:
+                if r.confidence > m.confidence:
+                    out[i] = r
+                break
+        else:
+            out.append(r)
+    return out
+
+
 def extract_learned_relations(assembly: Assembly, model_path=None, *, segmenter=None,
                               tolerances: Tolerances = TOLERANCES, pairs: Sequence[tuple[str, str]] | None = None,
                               seed: int = 0, batch_size: int = 16, thresholds: Mapping[str, float] | None = None,
@@ -508,7 +536,7 @@ def extract_learned_relations(assembly: Assembly, model_path=None, *, segmenter=
     seed : int
         Seeds the point sampling.
     batch_size : int
-        Pairs per forward pass.
+        Samples per forward pass (each pair is sampled twice, once each way round).
     thresholds : mapping of str to float, optional
         Minimum confidence per type; default the model's calibrated ``thresholds_``,
         ``{}`` keeps every proposal.
@@ -537,20 +565,24 @@ def extract_learned_relations(assembly: Assembly, model_path=None, *, segmenter=
     rng = np.random.default_rng(seed)
     relations: list[Relation] = []
     threaded: set[str] = set()
-    for start in range(0, len(pairs), batch_size):
-        chunk = [sample_pair(assembly, [a], [b], config, rng) for a, b in pairs[start:start + batch_size]]
+    # Each pair is seen both ways round: the network often misses a bore's contact when
+    # the bored part is side 0, and the two readings' relations are merged.
+    orders = [order for a, b in pairs for order in ((a, b), (b, a))]
+    step = 2 * max(1, batch_size // 2)
+    for start in range(0, len(orders), step):
+        chunk = [sample_pair(assembly, [a], [b], config, rng) for a, b in orders[start:start + step]]
         batch = {
             "features": np.stack([p.features(seg.cross_features) for p in chunk]),
             "centres": [np.stack([p.indices[l][0] for p in chunk]).astype(np.int64) for l in range(len(config.n_centres))],
             "groups": [np.stack([p.indices[l][1] for p in chunk]).astype(np.int64) for l in range(len(config.n_centres))],
         }
         probs = seg.predict_proba_batch(batch)
-        for pair, p in zip(chunk, probs):
-            found, shafts = _extract(assembly, pair, p, tolerances)
-            relations.extend(found)
-            threaded |= shafts
+        for k in range(0, len(chunk), 2):
+            found = [_extract(assembly, chunk[k + j], probs[k + j], tolerances) for j in (0, 1)]
+            relations.extend(_merge_readings(found[0][0], found[1][0], assembly, tolerances))
+            threaded |= found[0][1] | found[1][1]
         if progress:
-            progress(min(start + batch_size, len(pairs)), len(pairs))
+            progress(min(start + step, len(orders)) // 2, len(pairs))
     limits = seg.thresholds_ if thresholds is None else thresholds
     kept = tuple(r for r in relations if r.confidence >= limits.get(r.type.value, 0.0))
     threaded = {n for n in threaded if any(r.type is RelationType.SCREWED and n in r.parts for r in kept)}
