@@ -36,6 +36,10 @@ _NEGATIVE = 1e-3
 #: (faces that slide on each other leave slivers of about 1e-9 of the parts' volume).
 _ROUNDING = 1e-3
 
+#: The deepest a volume g can be spread over its own surface S, 2 g / S, is at most this
+#: times g^(1/3): S >= (36π g²)^(1/3) for any solid.
+_ISOPERIMETRIC = 2.0 / (36.0 * np.pi) ** (1.0 / 3.0)
+
 #: Above this many positions, first ask whether the prism of the moving part's silhouette
 #: over the whole stretch meets more of the obstacle than the allowance (one boolean).
 _PRISM_STEPS = 8
@@ -133,12 +137,15 @@ class BooleanSweep:
         t, n = max(0.0, t_start), 0
         obstacle = self._clipped(m, q, d, t, t_stop, step)
         if (t_stop - t) > _PRISM_STEPS * step:
-            # Everything M can reach on this stretch lies in the prism its silhouette sweeps:
-            # if Q has no material there beyond its rest overlap and rounding, no position
-            # can gain any. (Some material there does not prove a collision: step through.)
+            # Everything M can reach on this stretch lies in the prism its silhouette sweeps,
+            # so no position gains more than Q has there beyond the rest overlap. A gain g
+            # spreads over at least (36π g²)^(1/3) of surface (the isoperimetric inequality),
+            # so it is no deeper than _ISOPERIMETRIC g^(1/3): below both bounds, no position
+            # can break either rule. (More material there proves nothing: step through.)
             self.prisms += 1
             reach = (self._prism(m, d, t, t_stop) ^ obstacle).volume()
-            if reach <= rest + _ROUNDING * allowance:
+            harmless = max(_ROUNDING * allowance, min(allowance, (depth / _ISOPERIMETRIC) ** 3))
+            if reach <= rest + harmless:
                 self.positions += 1
                 return PairVerdict("clear", positions=1)
         while True:

@@ -42,6 +42,6 @@ FAMILIES: dict[str, Family] = {f.name: f for f in (
     Family("puzzle", puzzle, (2, 8), 2, "layered dovetail puzzle: every layer slides out along its own direction"),
     Family("cranfield", cranfield, (10, 17), 1, "Cranfield-benchmark-like: uprights, dowels, shaft, pendulum, pegs"),
     Family("interlocked", interlocked, (2, 9), 1, "riveted plates or chain links: no translation separates them"),
-    Family("scale", scale, (50, 300), 1, "base plate with a grid of modules: covers, stacks, pegs, pillow blocks"),
+    Family("scale", scale, (50, 1000), 1, "base plate with a grid of modules: covers, stacks, pegs, pillow blocks"),
     Family("box", box, (3, 16), 2, "box with lid and parts in angled slots, or cabinet with drawers on rails"),
 )}

@@ -1,5 +1,5 @@
 """Large assemblies: one base plate carrying a grid of modules (screwed covers, plate
-stacks, peg clusters, pillow blocks with a shaft and rings), 50 to 300 parts."""
+stacks, peg clusters, pillow blocks with a shaft and rings), 50 to 1000 parts."""
 
 from __future__ import annotations
 
