@@ -7,7 +7,7 @@ import trimesh
 
 from glare.annotate.failure import failure_report
 from glare.cli import main
-from glare.geometry import DEEP_SHARE, deep_overlaps, rest_overlaps
+from glare.geometry.overlap import DEEP_SHARE, deep_overlaps, rest_overlaps
 from glare.io import read_plan
 from glare.io.meshes import write_mesh_folder
 from glare.model import Assembly, Part, RelationalModel
