@@ -61,40 +61,30 @@ def _quiet(done: int, total: int | None, label: str) -> None:
 
 
 class _DelayedBar:
-    """A rich Progress started late, by a timer thread; updates before it are remembered."""
+    """A rich Progress made at once (its clock starts with the work) but drawn late, by a timer thread."""
 
     def __init__(self, description: str, console: Console) -> None:
-        self.description, self.console = description, console
-        self.state: tuple[int, int | None, str] = (0, None, "")
-        self.lock = threading.Lock()
-        self.progress = self.task = None
-        self.stopped = False
-
-    def show(self) -> None:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+        self.progress = Progress(TextColumn(f"[bold]{description}"), BarColumn(), MofNCompleteColumn(),
+                                 TimeElapsedColumn(), TextColumn("{task.description}"), console=console,
+                                 transient=True)
+        self.task = self.progress.add_task("", total=None)
+        self.lock = threading.Lock()
+        self.shown = self.stopped = False
+
+    def show(self) -> None:
         with self.lock:
-            if self.stopped:
-                return
-            self.progress = Progress(TextColumn(f"[bold]{self.description}"), BarColumn(), MofNCompleteColumn(),
-                                     TimeElapsedColumn(), TextColumn("{task.description}"), console=self.console,
-                                     transient=True)
-            self.task = self.progress.add_task("", total=None)
-            self.progress.start()
-            self._draw()
+            if not self.stopped:
+                self.progress.start()
+                self.shown = True
 
     def update(self, done: int, total: int | None, label: str) -> None:
-        with self.lock:
-            self.state = (done, total, label)
-            if self.progress is not None:
-                self._draw()
-
-    def _draw(self) -> None:
-        done, total, label = self.state
+        # Kept while hidden too: the bar shows the latest state when it appears.
         self.progress.update(self.task, completed=done, total=total, description=label)
 
     def stop(self) -> None:
         with self.lock:
             self.stopped = True
-            if self.progress is not None:
+            if self.shown:
                 self.progress.stop()
