@@ -66,8 +66,8 @@ def main(argv=None) -> int:
         return INTERNAL_ERROR
 
 
-# Importing a group registers its commands, in this order in `glare --help`; `plan` comes
-# before the groups that extend it with plan_hook (optimize, report).
+# Importing a group registers its commands, in this order in `glare --help`. The groups
+# import their stages inside the handlers, so this line (and `glare --help`) stays light.
 from . import io, relations, plan, optimize, generate, report, learning, annotate  # noqa: E402,F401
 
 if __name__ == "__main__":
