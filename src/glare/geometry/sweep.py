@@ -1,9 +1,11 @@
 """Collision-checked translation: sweeps with coal BVHs (the planner's judge).
 
 Each part gets one coal ``BVHModelOBBRSS``, built once and moved with transforms. Its mesh is
-shrunk (every face plane moved inward, see :func:`inset_vertices`) by half of ``tolerances.contact + interference``, so two parts
-that only touch are apart by at least the contact tolerance (coal reports touching faces as
-colliding) and overlaps shallower than the ``interference`` allowance are ignored.
+shrunk (every face plane moved inward, see :func:`~glare.geometry.sampling.inset_vertices`)
+by half of ``tolerances.contact + interference``, so two parts that only touch are apart by
+at least the contact tolerance (coal reports touching faces as colliding) and overlaps
+shallower than the ``interference`` allowance are ignored. The broad phase projects every
+part's convex hull into the direction's frame at once (:meth:`CollisionWorld.boxes_in`).
 
 A sweep of part P along a unit direction d, until P is past every obstacle, is exact for
 polyhedra and needs no time steps (coal has no continuous collision in Python, and sampled
@@ -14,13 +16,13 @@ steps jump over thin bars):
   d (edges between a face that faces d and one that does not, plus open boundary edges). So
   P hits Q iff Q's surface crosses the parallelograms those edges sweep -- one coal BVH per
   sweep, built from the shrunk mesh, so sliding along a touching face is no hit -- or Q lies
-  wholly inside the swept volume, which one ray from a point of Q along -d decides.
+  wholly inside the swept volume, which rays from points of Q along -d decide (the majority
+  of nine: one alone may start on a face P touches, or in a tessellation overlap).
 * Pairs that already interpenetrate at the start (screws modelled at nominal diameter in
   smaller holes, press fits) are judged by new penetration only. The smaller part of the
   pair gets a pair-specific inset: the least depth (bisection with coal) that separates the
   two at rest, plus 10 % (when no inset of it alone does, both are inset by half). A screw
-  then leaves its hole along the axis, but moved sideways it
-  still meets the hole wall. Pairs that overlap deeper than a fifth of the smaller part's
+  then leaves its hole along the axis, but moved sideways it still meets the hole wall. Pairs that overlap deeper than a fifth of the smaller part's
   thinnest extent (``CollisionWorld.deep``) are no thread or press fit but two parts in one
   place, a part sunk in a pocket that was never modelled, or a tube pressed into a smaller
   hole. No inset separates them, so they are judged on exact volumes (manifold3d): at
@@ -33,7 +35,7 @@ steps jump over thin bars):
   in a bearing) overlap or gap by up to the chord error (sagitta) of their facets, and a
   direction fitted to a mesh is off the true axis by a few 1e-5 rad, so the pin's facets
   graze the bushing's along the way. Pairs in contact at rest, within the sum of their chord
-  errors (:func:`chord_error`), are therefore judged with both parts inset by their own
+  errors (:func:`~glare.geometry.sampling.chord_error`), are therefore judged with both parts inset by their own
   chord error, capped at the ISO 2768 deviation of the tolerance class for the part's size:
   new penetration up to the tessellation error is mesh noise, deeper is a collision (a
   bushing wall is far thicker than its facets' sagitta, so a pin moved sideways still hits).
