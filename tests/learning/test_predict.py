@@ -129,6 +129,7 @@ class TestThreadCue:
     @pytest.mark.parametrize("shaft_r, bore_r, helical, parts, expected", [
         (2.5, 2.5, False, ("bolted_plate", "screw", "base"), "screwed"),       # M5 hex bolt, same-size bore
         (2.5, 2.2, False, ("bolted_plate", "screw", "base"), "screwed"),       # bore at the minor diameter
+        (4.445, 4.0, False, ("peg_in_hole", "peg", "block"), "screwed"),       # drawn over its bore, any size
         (2.5, 2.7, False, ("bolted_plate", "screw", "plate"), "concentric"),   # ISO 273 clearance hole
         (2.5, 2.5, False, ("peg_in_hole", "peg", "block"), None),              # M5 size, but no fastener shape
         (2.4, 2.4, False, ("bolted_plate", "screw", "base"), None),            # a tight fit at no ISO size

@@ -21,8 +21,8 @@ B-rep faces (or mesh patches) to check against:
   plane contacts round a peg);
 - an axial proposal between two bores, or two shafts, is dropped;
 - screwed or concentric comes from the faces' thread evidence where there is some
-  (:func:`_thread_cue`: a helical face, a clearance gap, a zero gap at an ISO 261
-  diameter on a part with a fastener's hexagon), else from the class with the larger mean probability over both groups.
+  (:func:`_thread_cue`: a helical face, a clearance gap, a shaft drawn over its bore,
+  a zero gap at an ISO 261 diameter on a part with a fastener's hexagon), else from the class with the larger mean probability over both groups.
 
 Each relation carries the network's confidence: the mean probability of its class over
 the points that made it (for axial relations, of either axial class, since the type
@@ -385,12 +385,13 @@ def _thread_cue(faces: tuple, parts: tuple[Part, Part] | None = None) -> Relatio
     """What the two cylinder faces of an axial contact say about a thread, if anything.
 
     A modelled thread (helical face) is screwed. CAD draws a thread as a shaft at its
-    nominal ISO diameter in a bore of the same diameter (or of the minor diameter, which
-    is smaller), so a bore wider than the shaft by more than 1 % of its diameter is a
-    clearance fit: concentric. A zero or negative gap at an ISO 261 nominal diameter is
-    screwed when one of the two `parts` has a fastener's hexagon round that axis (hex
-    head, nut, socket); round metric sizes alone are common in turned parts too (a pen's
-    body and cap). Anything else is left to the network.
+    nominal diameter in a bore of the minor diameter (the shaft overlaps the bore, as in
+    FreeCAD-APLAN's pump) or of the same diameter (CAD libraries, the generator). So a
+    bore wider than the shaft by more than 1 % of its diameter is a clearance fit:
+    concentric; a shaft wider than its bore by as much is screwed; a zero gap at an ISO
+    261 nominal diameter is screwed when one of the two `parts` has a fastener's hexagon
+    round that axis (hex head, nut, socket): round metric sizes alone are common in
+    turned parts too (a pen's body and cap). Anything else is left to the network.
 
     Parameters
     ----------
@@ -407,6 +408,8 @@ def _thread_cue(faces: tuple, parts: tuple[Part, Part] | None = None) -> Relatio
     diameter, gap = 2.0 * shaft.radius, bore.radius - shaft.radius
     if gap > 0.01 * diameter:
         return RelationType.CONCENTRIC
+    if gap < -0.01 * diameter:
+        return RelationType.SCREWED                          # a thread drawn over its minor-diameter bore
     iso = np.min(np.abs(_ISO_NOMINAL - diameter)) <= max(0.05, 0.005 * diameter)   # CAD draws nominal sizes
     axis = shaft.direction / np.linalg.norm(shaft.direction)
     if iso and parts is not None and any(_has_hexagon(p, axis, shaft.origin) for p in parts):
