@@ -189,8 +189,9 @@ def run(
     report : path or None
         Folder for the plan's pictures and ``index.html`` (:func:`glare.report.write_plan_report`).
     progress : callable or None
-        ``progress(done, total, label)``: ``(0, None, stage)`` as each stage starts, and
-        the planner's ``(removed, parts, "removed PART")`` as it goes.
+        ``progress(done, total, label)``: ``(0, None, stage)`` as each stage starts
+        (``(0, parts, "planning")`` for planning), then glare.plan's ``(removed, parts,
+        "removed PART")`` after each removal.
 
     Returns
     -------
