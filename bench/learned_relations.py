@@ -1,26 +1,31 @@
-"""Paper table 1, right: relation accuracy of the shipped model on held-out data.
+"""Paper table 1, right: relation accuracy of the learned relations on held-out data.
 
-    python bench/learned_relations.py --results            # the three held-out sets below, classes none,f,m,c,v
+    python bench/learned_relations.py --results            # the three sets below, classes none,f,m,c,v
     python bench/learned_relations.py --results --quick    # 2 + 1 generated assemblies and the two pens, none and v
-    python bench/learned_relations.py --model m.pt --sets generated --json out.json
+    python bench/learned_relations.py --model m.pt --sets "flange family" --json out.json
 
-Three sets, none of which the shipped model was trained or calibrated on (it was trained
-on seed-0 corpora without the flange family, and calibrated on that corpus's validation
-split):
+Three sets that the shipped model was neither trained nor calibrated on (it was trained
+on ``glare generate --family all --count 100 --seed 0`` and calibrated on that corpus's
+validation split):
 
 * ``generated``: ``glare generate --family all --count 10 --seed 7 --tolerance-variants``
   (the corpus of table 2), against the generator's true relations;
-* ``held-out family``: ``glare generate --family flange --count 5 --seed 7``, a family the
-  model never saw, against the true relations;
+* ``flange family``: ``glare generate --family flange --count 5 --seed 7``, against the
+  true relations. The shipped model saw other flange assemblies (seed 0); for a family
+  held out of training entirely, pass ``--model`` a checkpoint trained on a corpus
+  without the flange folders;
 * ``real CAD``: the STEP assemblies in ``../shared/data`` (FreeCAD-APLAN and KlickSwipe),
   against the geometric relations (:func:`glare.extract_relations`) whose faces are all
   analytic (plane, cylinder, cone): the reference where the faces say exactly what
   touches. A learned relation counts wherever it lies, so precision is not flattered.
+  The reference is not ground truth: geometric extraction calls a fit screwed from part
+  names or a modelled interference, which the network never sees.
 
 Each assembly is scored as it is (class ``none``) and, per ISO 2768 class f, m, c, v,
 with one related part moved by that class's bound for its diagonal along one of its
 relations, plus or minus (drawn with ``default_rng([seed, assembly, class])``); the
-reference stays where it was, as the paper keeps its annotations. Matching:
+reference stays where it was, as the paper keeps its annotations. Extraction uses the
+default tolerances (class m), as table 2's geometric row does. Matching:
 :func:`glare.relations.compare`, origin within 1 mm plus the displacement, direction
 within 5°. Accuracy is the paper's relation accuracy, i.e. recall.
 """
@@ -39,7 +44,7 @@ from _provenance import SHARED, corpus, markdown_table, shared_note, write_resul
 
 CLASSES = ("none", "f", "m", "c", "v")
 TYPES = ("congruent", "concentric", "screwed")
-SETS = ("generated", "held-out family", "real CAD")
+SETS = ("generated", "flange family", "real CAD")
 #: Paper table 1 (right): relation accuracy per type, real CAD test pairs.
 PAPER = {"congruent": 0.832, "concentric": 0.622, "screwed": 0.471}
 _ANALYTIC = ("plane", "cylinder", "cone")
@@ -58,9 +63,9 @@ def jobs(sets, quick: bool) -> list[dict]:
         folder = corpus("all", 3 if quick else 10, 7, parts_max=12 if quick else None, variants=True)
         out += [{"set": "generated", "path": str(p.parent), "geometric": False}
                 for p in sorted(folder.glob("*/relations.json"))][: 2 if quick else None]
-    if "held-out family" in sets:
+    if "flange family" in sets:
         folder = corpus("flange", 1 if quick else 5, 7)
-        out += [{"set": "held-out family", "path": str(p.parent), "geometric": False}
+        out += [{"set": "flange family", "path": str(p.parent), "geometric": False}
                 for p in sorted(folder.glob("*/relations.json"))]
     if "real CAD" in sets:
         out += [{"set": "real CAD", "path": str(p), "geometric": True} for p in _real_cad(quick)]
@@ -146,7 +151,7 @@ def _cell(tp: int, pred: int, true: int) -> str:
 
 
 def tables(rows: list[dict], sets, classes) -> dict[str, str]:
-    header = ["held-out set", "assemblies", *(f"{t} acc / prec % (true)" for t in TYPES)]
+    header = ["set (not trained on)", "assemblies", *(f"{t} acc / prec % (true)" for t in TYPES)]
     body = []
     for s in sets:
         mine = [r for r in rows if r["set"] == s]
@@ -202,16 +207,19 @@ def main(argv=None) -> int:
     if args.results:
         names = {s: sorted({r["assembly"] for r in rows if r["set"] == s}) for s in sets}
         write_results("learned_relations", payload, out, quick=args.quick,
-                      title="Relation accuracy of the shipped model on held-out data (paper table 1, right)",
+                      title="Relation accuracy of learned relations on held-out data (paper table 1, right)",
                       data="; ".join(f"{s}: {', '.join(n)}" for s, n in names.items())
                            + f"; classes {', '.join(classes)}; seed {args.seed}; {seconds:.0f} s with "
                              f"{args.workers} workers",
-                      notes=["acc = relation accuracy (recall), prec = precision, in %; (true) = reference "
+                      notes=[f"model: {payload['model']}. "
+                             "acc = relation accuracy (recall), prec = precision, in %; (true) = reference "
                              "relations, summed over the displacement classes. Generated sets: the generator's "
                              "true relations. Real CAD: the geometric relations whose faces are all analytic "
                              "(plane, cylinder, cone). Matching: origin within 1 mm plus the displacement, "
-                             "direction within 5°. The paper's row is its table 1 (real CAD test pairs; it gives "
-                             "no precision)."
+                             "direction within 5°; extraction with the default tolerances (class m). The real-CAD "
+                             "reference is geometric extraction, not ground truth: it calls a fit screwed from "
+                             "part names or a modelled interference. The paper's row is its table 1 (real CAD test "
+                             "pairs; it gives no precision)."
                              + (f" {note}" if note else "")])
     return 0
 
