@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-__all__ = ["surface_samples", "inset_vertices", "inset_samples", "chord_error"]
+__all__ = ["surface_samples", "inset_offsets", "inset_vertices", "inset_samples", "chord_error"]
 
 
 def surface_samples(mesh: trimesh.Trimesh, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -27,21 +27,17 @@ def surface_samples(mesh: trimesh.Trimesh, n: int, seed: int) -> tuple[np.ndarra
     return np.asarray(points, dtype=np.float64), np.asarray(mesh.face_normals[tri], dtype=np.float64)
 
 
-def inset_samples(mesh: trimesh.Trimesh, n: int, depth: float, seed: int) -> np.ndarray:
+def inset_samples(mesh: trimesh.Trimesh, n: int, depth: float, seed: int, offsets: np.ndarray | None = None) -> np.ndarray:
     """(v + n, 3) float: the vertices inset by `depth` (:func:`inset_vertices`) and `n` area
-    samples moved `depth` inward along their face normal; every point lies inside the part."""
+    samples moved `depth` inward along their face normal; every point lies inside the part.
+    `offsets` are the mesh's :func:`inset_offsets`, when already known."""
     points, normals = surface_samples(mesh, n, seed)
-    return np.vstack([inset_vertices(mesh, depth), points - normals * depth])
+    offsets = inset_offsets(mesh) if offsets is None else offsets
+    return np.vstack([np.asarray(mesh.vertices) + depth * offsets, points - normals * depth])
 
 
 def inset_vertices(mesh: trimesh.Trimesh, distance: float) -> np.ndarray:
     """Vertices moved so that every incident face plane moves `distance` into the part.
-
-    Area-weighted vertex normals do not do that: at a box corner whose normal is dominated by
-    one big face, the other faces would not move at all, and a touching neighbour would still
-    touch. Per vertex we solve ``n_f · δ = −distance`` for all incident face normals in the
-    least-squares sense (exact when the faces meet in a corner), ignoring directions the
-    normals barely constrain (curved surfaces), and cap ``|δ|`` at 4 × `distance`.
 
     Parameters
     ----------
@@ -53,6 +49,20 @@ def inset_vertices(mesh: trimesh.Trimesh, distance: float) -> np.ndarray:
     Returns
     -------
     (n, 3) float
+        ``mesh.vertices + distance * inset_offsets(mesh)``.
+    """
+    return np.asarray(mesh.vertices).view(np.ndarray) + distance * inset_offsets(mesh)
+
+
+def inset_offsets(mesh: trimesh.Trimesh) -> np.ndarray:
+    """(n, 3) float: how each vertex moves per unit of inset (an inset is linear in its depth,
+    so one solve serves every depth).
+
+    Area-weighted vertex normals do not do that: at a box corner whose normal is dominated by
+    one big face, the other faces would not move at all, and a touching neighbour would still
+    touch. Per vertex we solve ``n_f · δ = −1`` for all incident face normals in the
+    least-squares sense (exact when the faces meet in a corner), ignoring directions the
+    normals barely constrain (curved surfaces), and cap ``|δ|`` at 4.
     """
     normals = np.asarray(mesh.face_normals, dtype=np.float64)
     faces = np.asarray(mesh.faces).reshape(-1)
@@ -65,11 +75,9 @@ def inset_vertices(mesh: trimesh.Trimesh, distance: float) -> np.ndarray:
     keep = w > 1e-2 * np.maximum(w[:, -1:], 1e-300)
     inv_w = np.where(keep, 1.0 / np.where(keep, w, 1.0), 0.0)
     coeff = np.einsum("nji,nj->ni", v, b) * inv_w
-    delta = -distance * np.einsum("nij,nj->ni", v, coeff)
+    delta = -np.einsum("nij,nj->ni", v, coeff)
     length = np.linalg.norm(delta, axis=1)
-    cap = 4.0 * abs(distance)
-    delta *= np.minimum(1.0, cap / np.maximum(length, 1e-300))[:, None]
-    return np.asarray(mesh.vertices).view(np.ndarray) + delta
+    return delta * np.minimum(1.0, 4.0 / np.maximum(length, 1e-300))[:, None]
 
 
 #: Dihedral angle (rad) between neighbouring facets below which their edge is taken for

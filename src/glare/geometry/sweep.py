@@ -55,7 +55,7 @@ from ..model.assembly import Assembly
 from ..tolerances import TOLERANCES, Tolerances, mm_per_unit
 from .frames import box_in_frame, frame
 from .rays import entering_hits, mesh_scene
-from .sampling import chord_error, inset_samples, inset_vertices
+from .sampling import chord_error, inset_offsets, inset_samples
 
 __all__ = ["Sweep", "CollisionWorld"]
 
@@ -100,6 +100,7 @@ class _Body:
     adjacency: np.ndarray     # (e, 2) faces sharing an edge
     adjacency_edges: np.ndarray  # (e, 2) the vertices of that edge
     boundary_edges: np.ndarray   # (b, 2) edges with one face (open meshes)
+    offsets: np.ndarray          # (n, 3) vertex motion per unit of inset (sampling.inset_offsets)
     chord: float = 0.0           # tessellation allowance: chord error, capped by the tolerance class
     _scene: object = field(default=None, repr=False)
     _tessellation: tuple | None = field(default=None, repr=False)
@@ -110,6 +111,10 @@ class _Body:
         if self._scene is None:
             self._scene = mesh_scene(self.mesh.vertices, self.mesh.faces, self.lo)
         return self._scene
+
+    def inset(self, depth: float) -> np.ndarray:
+        """(n, 3) vertices with every face plane moved `depth` (units) into the part."""
+        return self.mesh.vertices + depth * self.offsets
 
 
 def _bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
@@ -155,8 +160,9 @@ class CollisionWorld:
         self.bodies: dict[str, _Body] = {}
         for part in assembly.parts:
             mesh = trimesh.Trimesh(part.vertices, part.triangles, process=True, validate=False)
-            shrunk = inset_vertices(mesh, self.shrink)
-            samples = inset_samples(mesh, n_samples, 2.0 * self.shrink, int(rng.integers(2**31)))
+            offsets = inset_offsets(mesh)
+            shrunk = mesh.vertices + self.shrink * offsets
+            samples = inset_samples(mesh, n_samples, 2.0 * self.shrink, int(rng.integers(2**31)), offsets)
             try:
                 hull = mesh.vertices[ConvexHull(mesh.vertices).vertices]
             except QhullError:  # flat or degenerate parts: all vertices bound as well
@@ -167,7 +173,7 @@ class CollisionWorld:
                 part.name, _bvh(shrunk, mesh.faces), np.asarray(hull, dtype=np.float64),
                 mesh.vertices.min(axis=0), mesh.vertices.max(axis=0), samples, mesh,
                 shrunk, np.asarray(mesh.face_normals), np.asarray(mesh.face_adjacency),
-                np.asarray(mesh.face_adjacency_edges), unique[counts == 1],
+                np.asarray(mesh.face_adjacency_edges), unique[counts == 1], offsets,
                 chord=min(chord_error(mesh), tolerances.linear(part.diagonal * mm) / mm),
             )
         #: part names in assembly order, and each one's index
@@ -198,8 +204,9 @@ class CollisionWorld:
         hole along the axis but still hits the hole wall when moved sideways.
         """
         names = list(self.bodies)
-        lo = np.array([self.bodies[n].lo for n in names])
-        hi = np.array([self.bodies[n].hi for n in names])
+        # Bounds of the shrunk meshes the BVHs hold: parts that only touch are apart there.
+        lo = np.array([self.bodies[n].shrunk.min(axis=0) for n in names])
+        hi = np.array([self.bodies[n].shrunk.max(axis=0) for n in names])
         overlap = np.all(lo[:, None, :] <= hi[None, :, :], axis=2) & np.all(lo[None, :, :] <= hi[:, None, :], axis=2)
         identity = coal.Transform3s()
         pairs = set()
@@ -219,7 +226,7 @@ class CollisionWorld:
                     depth = max(depth, (small.chord + big.chord) / share / len(shrunk))
                     entry = {}
                     for body in shrunk:
-                        vertices = inset_vertices(body.mesh, self.shrink + share * depth)
+                        vertices = body.inset(self.shrink + share * depth)
                         entry[body.name] = (vertices, _bvh(vertices, body.mesh.faces))
                     self.allowance[pair] = entry
                     break
@@ -231,7 +238,7 @@ class CollisionWorld:
         identity = coal.Transform3s()
 
         def clear(depth: float) -> bool:
-            models = [_bvh(inset_vertices(b.mesh, self.shrink + share * depth), b.mesh.faces) if b in shrunk else b.bvh
+            models = [_bvh(b.inset(self.shrink + share * depth), b.mesh.faces) if b in shrunk else b.bvh
                       for b in (small, big)]
             return not coal.collide(models[0], identity, models[1], identity, coal.CollisionRequest(),
                                     coal.CollisionResult())
@@ -278,7 +285,7 @@ class CollisionWorld:
     def _tessellation_inset(self, body: _Body) -> tuple[np.ndarray, coal.BVHModelOBBRSS]:
         """The part inset by its chord error (on top of the contact shrink), built once."""
         if body._tessellation is None:
-            vertices = inset_vertices(body.mesh, self.shrink + body.chord)
+            vertices = body.inset(self.shrink + body.chord)
             body._tessellation = (vertices, _bvh(vertices, body.mesh.faces))
         return body._tessellation
 
