@@ -43,7 +43,6 @@ def test_pen_is_the_real_pen():
 
 @pytest.fixture(scope="module")
 def build():
-    pytest.importorskip("build123d")
     from glare.examples import build
 
     return build

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from glare import relations
 from glare.generate import truth_plan
 from glare.generate.writer import write_generated
 from glare.io import load_assembly, read_relations
@@ -34,13 +35,12 @@ def test_step_has_one_named_solid_per_part(samples, written, family):
 @pytest.mark.parametrize("family", FAMILY_NAMES)
 def test_extracted_relations_match_the_truth(samples, written, family):
     """Geometric extraction from the STEP finds exactly the true relations (no tolerance shift)."""
-    extract = pytest.importorskip("glare.relations")
     gen = samples[family]
     folder = written[family]
     truth = read_relations(folder / "relations.json")
     assert truth.counts() == gen.relations.counts()
-    predicted = extract.extract_relations(load_assembly(folder / f"{gen.name}.step"), threaded=truth.threaded)
-    scores = extract.compare(predicted, truth)
+    predicted = relations.extract_relations(load_assembly(folder / f"{gen.name}.step"), threaded=truth.threaded)
+    scores = relations.compare(predicted, truth)
     missed = [(r.type.value, r.parts) for r in scores["missed"]]
     extra = [(r.type.value, r.parts, round(r.clearance, 3)) for r in scores["extra"] if not _across_washer(r, truth)]
     assert scores["all"]["recall"] == 1.0, missed
@@ -56,12 +56,11 @@ def _across_washer(relation, truth) -> bool:
 
 
 def test_extraction_sees_no_contact_across_a_thin_washer(samples, written):
-    extract = pytest.importorskip("glare.relations")
     gen = samples["flange"]
     truth = read_relations(written["flange"] / "relations.json")
-    predicted = extract.extract_relations(load_assembly(written["flange"] / f"{gen.name}.step"),
+    predicted = relations.extract_relations(load_assembly(written["flange"] / f"{gen.name}.step"),
                                           threaded=truth.threaded)
-    assert not any(_across_washer(r, truth) for r in extract.compare(predicted, truth)["extra"])
+    assert not any(_across_washer(r, truth) for r in relations.compare(predicted, truth)["extra"])
 
 
 @pytest.mark.parametrize("family", [f for f in FAMILY_NAMES if f != "interlocked"])
