@@ -3,6 +3,8 @@
 - :mod:`.frames`: an orthonormal frame around a direction, and boxes measured in it.
 - :mod:`.sampling`: surface samples, inset vertices and samples, chord error.
 - :mod:`.rays`: embree scenes and the layered ray walk (first part a ray enters).
+- :mod:`.rest`: each part as the sweeps need it, and what each pair is allowed at rest
+  (interfering pairs, tessellation contacts, deep pairs judged on exact volumes).
 - :mod:`.sweep`: :class:`CollisionWorld`, swept collision with contact, interference and
   tessellation allowances.
 - :mod:`.overlap`: overlap at rest, measured with exact booleans.

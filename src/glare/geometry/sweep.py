@@ -43,24 +43,19 @@ steps jump over thin bars):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import coal
 import manifold3d
 import numpy as np
-import trimesh
-from scipy.spatial import ConvexHull, QhullError
 
 from ..model.assembly import Assembly
 from ..tolerances import TOLERANCES, Tolerances, mm_per_unit
 from .frames import box_in_frame, frame
-from .rays import entering_hits, mesh_scene
-from .sampling import chord_error, inset_offsets, inset_samples
+from .rays import entering_hits
+from .rest import Body, build_body, bvh, deep_hits, interfering_pairs, solid, tessellation_pairs
 
 __all__ = ["Sweep", "CollisionWorld"]
-
-#: Most positions along a sweep at which a deeply overlapping pair's volumes are compared.
-_DEEP_SAMPLES = 200
 
 #: Probe rays, spread over a part's samples, that decide whether it lies wholly inside
 #: another's swept volume (odd, so that a majority exists).
@@ -84,52 +79,6 @@ class Sweep:
     free: bool
     blockers: tuple[str, ...]
     distance: float
-
-
-@dataclass
-class _Body:
-    name: str
-    bvh: coal.BVHModelOBBRSS
-    hull: np.ndarray          # (h, 3) convex hull vertices: projections and extents
-    lo: np.ndarray            # (3,) AABB
-    hi: np.ndarray
-    samples: np.ndarray       # (s, 3) surface samples set inside the part
-    mesh: trimesh.Trimesh     # merged, unshrunk
-    shrunk: np.ndarray        # (n, 3) vertices moved inward by the shrink
-    face_normals: np.ndarray  # (f, 3)
-    adjacency: np.ndarray     # (e, 2) faces sharing an edge
-    adjacency_edges: np.ndarray  # (e, 2) the vertices of that edge
-    boundary_edges: np.ndarray   # (b, 2) edges with one face (open meshes)
-    offsets: np.ndarray          # (n, 3) vertex motion per unit of inset (sampling.inset_offsets)
-    chord: float = 0.0           # tessellation allowance: chord error, capped by the tolerance class
-    _scene: object = field(default=None, repr=False)
-    _tessellation: tuple | None = field(default=None, repr=False)
-
-    @property
-    def scene(self):
-        """Embree scene of this part alone (built on first use), in float32 around its AABB."""
-        if self._scene is None:
-            self._scene = mesh_scene(self.mesh.vertices, self.mesh.faces, self.lo)
-        return self._scene
-
-    def inset(self, depth: float) -> np.ndarray:
-        """(n, 3) vertices with every face plane moved `depth` (units) into the part."""
-        return self.mesh.vertices + depth * self.offsets
-
-
-def _bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
-    model = coal.BVHModelOBBRSS()
-    model.beginModel(len(faces), len(vertices))
-    model.addVertices(np.ascontiguousarray(vertices, dtype=np.float64))
-    model.addTriangles(np.ascontiguousarray(faces, dtype=np.int32))
-    model.endModel()
-    return model
-
-
-def _translation(offset: np.ndarray) -> coal.Transform3s:
-    tf = coal.Transform3s()
-    tf.setTranslation(np.asarray(offset, dtype=np.float64))
-    return tf
 
 
 class CollisionWorld:
@@ -157,25 +106,10 @@ class CollisionWorld:
         self.shrink = 0.5 * (self.contact + self.interference)
         rng = np.random.default_rng(seed)
         mm = mm_per_unit(assembly.units)
-        self.bodies: dict[str, _Body] = {}
-        for part in assembly.parts:
-            mesh = trimesh.Trimesh(part.vertices, part.triangles, process=True, validate=False)
-            offsets = inset_offsets(mesh)
-            shrunk = mesh.vertices + self.shrink * offsets
-            samples = inset_samples(mesh, n_samples, 2.0 * self.shrink, int(rng.integers(2**31)), offsets)
-            try:
-                hull = mesh.vertices[ConvexHull(mesh.vertices).vertices]
-            except QhullError:  # flat or degenerate parts: all vertices bound as well
-                hull = mesh.vertices
-            edges = mesh.edges_sorted
-            unique, counts = np.unique(edges, axis=0, return_counts=True)
-            self.bodies[part.name] = _Body(
-                part.name, _bvh(shrunk, mesh.faces), np.asarray(hull, dtype=np.float64),
-                mesh.vertices.min(axis=0), mesh.vertices.max(axis=0), samples, mesh,
-                shrunk, np.asarray(mesh.face_normals), np.asarray(mesh.face_adjacency),
-                np.asarray(mesh.face_adjacency_edges), unique[counts == 1], offsets,
-                chord=min(chord_error(mesh), tolerances.linear(part.diagonal * mm) / mm),
-            )
+        self.bodies: dict[str, Body] = {
+            part.name: build_body(part, self.shrink, n_samples, int(rng.integers(2**31)),
+                                  tolerances.linear(part.diagonal * mm) / mm)
+            for part in assembly.parts}
         #: part names in assembly order, and each one's index
         self.names = list(self.bodies)
         self.index = {name: k for k, name in enumerate(self.names)}
@@ -184,151 +118,33 @@ class CollisionWorld:
         self._hull_points = np.vstack(hulls)
         self._hull_starts = np.cumsum([0] + [len(h) for h in hulls[:-1]]).astype(np.int64)
         self._frame_boxes: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
-        #: interfering pair -> {part: (its pair-specific inset vertices, their BVH)} for the
-        #: part(s) shrunk for that pair
-        self.allowance: dict[frozenset, dict[str, tuple[np.ndarray, coal.BVHModelOBBRSS]]] = {}
+        #: pair -> {part: (its pair-specific inset vertices, their BVH)} for the part(s)
+        #: shrunk for that pair: interfering pairs and tessellation contacts
+        self.allowance: dict[frozenset, dict[str, tuple[np.ndarray, coal.BVHModelOBBRSS]]]
         self._swept_cache: dict[tuple, coal.BVHModelOBBRSS | None] = {}
         self._solids: dict[str, manifold3d.Manifold | None] = {}
-        self.interfering = self._find_interfering()
+        self.interfering, self.allowance = interfering_pairs(self.bodies, self.shrink, self.contact, self.scale)
         #: pairs in contact at rest within their tessellation error (fits), judged with both
         #: parts inset by their chord error
-        self.tessellation_contacts = self._find_tessellation_contacts()
+        self.tessellation_contacts, chord = tessellation_pairs(self.bodies, self.interfering, self.shrink)
+        self.allowance.update(chord)
 
     # -- start state ------------------------------------------------------------------------
-    def _find_interfering(self) -> frozenset:
-        """Pairs whose shrunk meshes already intersect at the assembled pose.
 
-        For each, the smaller part (by bounding box) gets a pair-specific inset: the least
-        extra depth (bisection with coal) at which the two no longer intersect, plus 10 %.
-        Sweeps of that pair use it, so a screw modelled at nominal size leaves its smaller
-        hole along the axis but still hits the hole wall when moved sideways.
-        """
-        names = list(self.bodies)
-        # Bounds of the shrunk meshes the BVHs hold: parts that only touch are apart there.
-        lo = np.array([self.bodies[n].shrunk.min(axis=0) for n in names])
-        hi = np.array([self.bodies[n].shrunk.max(axis=0) for n in names])
-        overlap = np.all(lo[:, None, :] <= hi[None, :, :], axis=2) & np.all(lo[None, :, :] <= hi[:, None, :], axis=2)
-        identity = coal.Transform3s()
-        pairs = set()
-        for i, j in zip(*np.nonzero(np.triu(overlap, 1))):
-            a, b = self.bodies[names[i]], self.bodies[names[j]]
-            if not coal.collide(a.bvh, identity, b.bvh, identity, coal.CollisionRequest(), coal.CollisionResult()):
-                continue
-            pair = frozenset((a.name, b.name))
-            pairs.add(pair)
-            small, big = sorted((a, b), key=lambda body: (float(np.prod(body.hi - body.lo)), body.name))
-            # First the smaller part alone (a screw in its hole), else both by half (a part
-            # sunk into a thin-walled one, whose walls an inset of the small one cannot clear).
-            for shrunk, share in (((small,), 1.0), ((small, big), 0.5)):
-                depth = self._separating_inset(shrunk, share, small, big)
-                if depth is not None:
-                    # New penetration up to the tessellation error is mesh noise here too.
-                    depth = max(depth, (small.chord + big.chord) / share / len(shrunk))
-                    entry = {}
-                    for body in shrunk:
-                        vertices = body.inset(self.shrink + share * depth)
-                        entry[body.name] = (vertices, _bvh(vertices, body.mesh.faces))
-                    self.allowance[pair] = entry
-                    break
-        return frozenset(pairs)
-
-    def _separating_inset(self, shrunk, share: float, small: _Body, big: _Body) -> float | None:
-        """Least extra inset (units; each of `shrunk` moves ``share`` of it) that clears the
-        pair at rest; None above the cap."""
-        identity = coal.Transform3s()
-
-        def clear(depth: float) -> bool:
-            models = [_bvh(b.inset(self.shrink + share * depth), b.mesh.faces) if b in shrunk else b.bvh
-                      for b in (small, big)]
-            return not coal.collide(models[0], identity, models[1], identity, coal.CollisionRequest(),
-                                    coal.CollisionResult())
-
-        # Deeper than a fifth of the part's thinnest extent is not a modelled thread or a press fit.
-        cap = 0.2 * float(np.min(small.hi - small.lo))
-        lo, hi = 0.0, max(4.0 * self.contact, 1e-4 * self.scale)
-        while not clear(hi):
-            if hi >= cap:
-                return None
-            lo, hi = hi, min(4.0 * hi, cap)
-        for _ in range(4):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (lo, mid) if clear(mid) else (mid, hi)
-        return 1.1 * hi
-
-    def _find_tessellation_contacts(self) -> frozenset:
-        """Pairs apart at rest but closer than the sum of their chord errors (a facetted pin
-        in a facetted bushing of the same radius); each gets an allowance entry that insets
-        both parts by their own chord error."""
-        names = [n for n in self.bodies if self.bodies[n].chord > 0.0]
-        if len(names) < 2:
-            return frozenset()
-        reach = np.array([self.bodies[n].chord for n in names])
-        lo = np.array([self.bodies[n].lo for n in names]) - reach[:, None]
-        hi = np.array([self.bodies[n].hi for n in names]) + reach[:, None]
-        overlap = np.all(lo[:, None, :] <= hi[None, :, :], axis=2) & np.all(lo[None, :, :] <= hi[:, None, :], axis=2)
-        identity = coal.Transform3s()
-        pairs = set()
-        for i, j in zip(*np.nonzero(np.triu(overlap, 1))):
-            a, b = self.bodies[names[i]], self.bodies[names[j]]
-            pair = frozenset((a.name, b.name))
-            if pair in self.interfering:
-                continue
-            # Closer than the margin is a collision for coal, cheaper to answer than a distance.
-            # The shrunk meshes are 2 × shrink further apart than the parts.
-            request = coal.CollisionRequest()
-            request.security_margin = a.chord + b.chord + 2.0 * self.shrink
-            if coal.collide(a.bvh, identity, b.bvh, identity, request, coal.CollisionResult()):
-                self.allowance[pair] = {body.name: self._tessellation_inset(body) for body in (a, b)}
-                pairs.add(pair)
-        return frozenset(pairs)
-
-    def _tessellation_inset(self, body: _Body) -> tuple[np.ndarray, coal.BVHModelOBBRSS]:
-        """The part inset by its chord error (on top of the contact shrink), built once."""
-        if body._tessellation is None:
-            vertices = body.inset(self.shrink + body.chord)
-            body._tessellation = (vertices, _bvh(vertices, body.mesh.faces))
-        return body._tessellation
-
+    # -- start state ------------------------------------------------------------------------
     @property
     def deep(self) -> frozenset:
         """Interfering pairs too deep for an inset allowance; judged on exact volumes."""
         return frozenset(p for p in self.interfering if p not in self.allowance)
 
-    def _solid(self, name: str) -> manifold3d.Manifold | None:
-        """Part `name` as a closed manifold (built once), or None for an open mesh."""
-        if name not in self._solids:
-            mesh = self.bodies[name].mesh.copy()
-            trimesh.repair.fix_normals(mesh, multibody=True)
-            solid = manifold3d.Manifold(manifold3d.Mesh64(
-                vert_properties=np.asarray(mesh.vertices, np.float64, order="C"),
-                tri_verts=np.asarray(mesh.faces, np.uint64, order="C")))
-            ok = solid.status() == manifold3d.Error.NoError and solid.volume() > 0.0
-            self._solids[name] = solid if ok else None
-        return self._solids[name]
-
     def _deep_hits(self, part: str, other: str, d: np.ndarray, end: float) -> bool:
-        """Whether moving `part` along `d` by up to `end` collides with `other`, a pair that
-        overlaps too deeply at rest for an inset: blocked only when both readings of the
-        overlap (a pocket in `other`, or `part` cut to fit) gain more than the allowance.
-        Open meshes cannot be judged this way and do not block."""
-        moving, fixed = self._solid(part), self._solid(other)
-        if moving is None or fixed is None:
-            return False
-        pocket, cut = fixed - moving, moving - fixed
-        bodies = (self.bodies[part], self.bodies[other])
-        areas = [0.5 * float(np.abs(b.face_normals @ d) @ b.mesh.area_faces) for b in bodies]
-        area = max(min(areas), 1e-12)
-        allowance = (bodies[0].chord + bodies[1].chord + self.contact) * area
-        thickness = min(moving.volume() / max(areas[0], 1e-12), fixed.volume() / max(areas[1], 1e-12))
-        count = int(min(max(np.ceil(end / max(0.25 * thickness, 1e-9)), 1), _DEEP_SAMPLES))
-        pocket_clear = cut_clear = True
-        for t in np.linspace(end / count, end, count):
-            shift = (d * t).tolist()
-            pocket_clear = pocket_clear and (moving.translate(shift) ^ pocket).volume() <= allowance
-            cut_clear = cut_clear and (cut.translate(shift) ^ fixed).volume() <= allowance
-            if not (pocket_clear or cut_clear):
-                return True
-        return False
+        """Whether moving `part` along `d` by up to `end` collides with `other`, a pair too
+        deep for an inset (:func:`~glare.geometry.rest.deep_hits`); solids built once."""
+        for name in (part, other):
+            if name not in self._solids:
+                self._solids[name] = solid(self.bodies[name])
+        return deep_hits(self._solids[part], self._solids[other], self.bodies[part], self.bodies[other], d, end,
+                         self.contact)
 
     def is_interfering(self, a: str, b: str) -> bool:
         return frozenset((a, b)) in self.interfering
@@ -435,7 +251,7 @@ class CollisionWorld:
         vertices = np.vstack([a, b, a + offset, b + offset])
         i = np.arange(n)
         faces = np.vstack([np.column_stack([i, i + n, i + 3 * n]), np.column_stack([i, i + 3 * n, i + 2 * n])])
-        self._swept_cache[key] = model = _bvh(vertices, faces)
+        self._swept_cache[key] = model = bvh(vertices, faces)
         return model
 
     def _pair_hits(self, part: str, other: str, d: np.ndarray, end: float) -> bool:
