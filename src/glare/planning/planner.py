@@ -29,10 +29,7 @@ its rays entered and the parts that blocked its candidates) is not repeated unti
 them leaves; so blocked parts cost nothing per round, and interlocked assemblies end after
 one round.
 
-Primitives: a screwed part leaving along its thread axis gets ``twist`` (axis, pitch of the
-ISO 261 coarse thread for its diameter, turns = engaged length / pitch) and ``pull``; any
-other constrained part (lin, fits, rot, fix) gets ``pull``; free and agpp parts ``move``.
-All end with ``put``. Tool: ``screwdriver`` for a twist, else ``gripper``.
+Primitives (twist, pull, move, put) and the tool of each removal: :mod:`.primitives`.
 """
 
 from __future__ import annotations
@@ -50,35 +47,18 @@ from ..geometry.rays import RayScene
 from ..geometry.sampling import surface_samples
 from ..geometry.sweep import CollisionWorld
 from ..model.assembly import Assembly
-from ..model.plan import Plan, Primitive, PrimitiveType, SDof, Step, Timings, Unremoved, direction_label
+from ..model.plan import Plan, Step, Timings, Unremoved, direction_label
 from ..model.relation import Relation, RelationalModel, RelationType
-from ..tolerances import TOLERANCES, Tolerances, mm_per_unit
+from ..tolerances import TOLERANCES, Tolerances
+from .primitives import removal_primitives
 from .space import RelativeSpace, relative_space
 from .visibility import cast_escape_rays, cluster_directions
 
-__all__ = ["plan", "iso_coarse_pitch", "ISO_COARSE_PITCH"]
+__all__ = ["plan"]
 
 log = logging.getLogger(__name__)
 
-#: ISO 261 coarse thread pitch (mm) by nominal diameter (mm).
-ISO_COARSE_PITCH = (
-    (1.0, 0.25), (1.2, 0.25), (1.6, 0.35), (2.0, 0.4), (2.5, 0.45), (3.0, 0.5), (3.5, 0.6), (4.0, 0.7),
-    (5.0, 0.8), (6.0, 1.0), (8.0, 1.25), (10.0, 1.5), (12.0, 1.75), (14.0, 2.0), (16.0, 2.0), (20.0, 2.5),
-    (24.0, 3.0), (30.0, 3.5), (36.0, 4.0), (42.0, 4.5), (48.0, 5.0), (56.0, 5.5), (64.0, 6.0),
-)
-
-
 _AXES = np.vstack([np.eye(3), -np.eye(3)])
-
-
-def iso_coarse_pitch(diameter_mm: float) -> float:
-    """Coarse pitch (mm) of the ISO metric thread nearest to `diameter_mm`.
-
-    >>> iso_coarse_pitch(5.0), iso_coarse_pitch(7.9)
-    (0.8, 1.25)
-    """
-    sizes = np.array([s for s, _ in ISO_COARSE_PITCH])
-    return ISO_COARSE_PITCH[int(np.argmin(np.abs(sizes - diameter_mm)))][1]
 
 
 @dataclass
@@ -235,17 +215,10 @@ class _Planner:
         # the start of this round, so only those removed in earlier rounds can be among them.
         after = self.world.sweep(part, d, gone).blockers
         self.times["collision_s"] += time.perf_counter() - t0
-        primitives = []
-        tool = "gripper"
         screws = [r for r in rels if part in r.parts and r.type is RelationType.SCREWED
                   and abs(r.direction_for(part) @ d) >= self.cos_angle]
-        if screws:
-            axis, pitch, turns = self._twist(part, screws[0])
-            primitives.append(Primitive(PrimitiveType.TWIST, axis=axis, turns=turns, pitch=pitch))
-            tool = "screwdriver"
-        kind = PrimitiveType.MOVE if space.sdof in (SDof.FREE, SDof.AGPP) and not screws else PrimitiveType.PULL
-        primitives.append(Primitive(kind, direction=d, distance=outcome.distance))
-        primitives.append(Primitive(PrimitiveType.PUT))
+        primitives, tool = removal_primitives(self.assembly, part, space.sdof, d, outcome.distance,
+                                              screws[0] if screws else None)
         blocked_by: dict[str, list[str]] = {}
         for tried, blockers in tried_before:
             blocked_by.setdefault(direction_label(tried), sorted(set(blockers)))
@@ -254,32 +227,6 @@ class _Planner:
             tool=tool, primitives=tuple(primitives), blocked_by=blocked_by, subgraph=subgraph,
             after=after, position=self.assembly.part(part).mesh.centroid,
         )
-
-    def _twist(self, part: str, relation: Relation) -> tuple[np.ndarray, float, float]:
-        """Axis, pitch (units) and turns to unscrew `part` from the other part of `relation`."""
-        axis = relation.direction_for(part)
-        mine = self.assembly.part(part).vertices
-        theirs = self.assembly.part(relation.other(part)).vertices
-        along_mine = (mine - relation.origin) @ axis
-        along_theirs = (theirs - relation.origin) @ axis
-        lo = max(along_mine.min(), along_theirs.min())
-        hi = min(along_mine.max(), along_theirs.max())
-        region = relation.region
-        if region is not None and region.interval is not None:
-            engaged = abs(region.interval[1] - region.interval[0])
-        else:
-            engaged = max(hi - lo, 0.0)
-        if region is not None and np.isfinite(region.radius):
-            radius = region.radius
-        else:
-            # The thread's radius: how far the part reaches from the axis where it is engaged.
-            inside = (along_mine >= lo) & (along_mine <= hi)
-            pts = mine[inside] if inside.any() else mine
-            radial = np.linalg.norm(np.cross(pts - relation.origin, axis), axis=1)
-            radius = float(np.percentile(radial, 95))
-        mm = mm_per_unit(self.assembly.units)
-        pitch = iso_coarse_pitch(2.0 * radius * mm) / mm
-        return axis, pitch, float(engaged / pitch) if pitch > 0 else 0.0
 
     # -- algorithm 2 ------------------------------------------------------------------------
     def run(self) -> Plan:
