@@ -54,3 +54,11 @@ def test_built_in_examples_need_no_build123d():
     code = ("from glare import examples, run\nfor name in examples.names():\n    examples.load(name)\n"
             "    examples.truth(name)\nassert run('example:stack', optimize=True).success")
     assert _loaded_after(code, ["build123d"]) == []
+
+
+def test_reading_meshes_loads_no_collision_kernel(tmp_path):
+    # `glare info` on meshes measures rest overlaps (glare.geometry.overlap); the package
+    # around it must not drag in coal, which only the sweeps need.
+    folder = _mesh_folder(tmp_path / "stack")
+    code = f"from glare.cli import main\ntry:\n    main(['info', {str(folder)!r}])\nexcept SystemExit:\n    pass"
+    assert _loaded_after(code, ["OCP", "coal", "torch"]) == []
