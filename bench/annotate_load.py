@@ -1,7 +1,13 @@
 """How long the annotator page takes to load an assembly in headless Chromium.
 
     python bench/annotate_load.py ../shared/data/freecad-aplan/008_toy_truck/asm_cement_mixer_truck.stp \
-        --repeat 5 --screenshot docs/annotator.png --json bench-annotate.json
+        --repeat 5 --screenshot shot.png --json bench-annotate.json
+
+The README's picture (the KlickSwipe dock at step 14 of its plan, labels on):
+
+    glare plan ../shared/data/real/klickswipe_dock -o dock.plan.json
+    python bench/annotate_load.py ../shared/data/real/klickswipe_dock --plan dock.plan.json \
+        --repeat 1 --explode 0 --step 14 --labels --screenshot docs/annotator.png
 
 Stages: reading the assembly, extracting relations (when no --relations), packing the scene,
 and in the browser, in seconds from navigation start (``window.glare.timing``): the page's
@@ -35,6 +41,8 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--explode", type=int, default=25, help="exploded-view slider for the screenshot, 0..100")
     parser.add_argument("--screenshot", type=Path, help="save a screenshot of the loaded page here")
+    parser.add_argument("--step", type=int, help="with --plan: step the screenshot's disassembly to this step")
+    parser.add_argument("--labels", action="store_true", help="part labels on in the screenshot")
     parser.add_argument("--json", type=Path, help="write the results here")
     parser.add_argument("--chromium", default="/usr/bin/chromium")
     args = parser.parse_args(argv)
@@ -81,6 +89,12 @@ def main(argv=None) -> int:
             if args.screenshot and i == args.repeat - 1:
                 page.fill("#explode", str(args.explode))
                 page.dispatch_event("#explode", "input")
+                if args.labels:
+                    page.check("#labels")
+                if args.step is not None:
+                    page.fill("#step", str(args.step))
+                    page.dispatch_event("#step", "input")
+                    page.wait_for_function(f"window.glare.app.step.pos === {int(args.step)}", timeout=30_000)
                 page.click("#fit")
                 page.wait_for_timeout(300)
                 args.screenshot.parent.mkdir(parents=True, exist_ok=True)
