@@ -6,7 +6,7 @@ projections from :class:`glare.model.Part` arrays.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import manifold3d
 import numpy as np
@@ -39,6 +39,8 @@ class Solid:
     area_normals : (m, 3) float
         Per triangle, its normal times its area.
     diagonal : float
+    hull_normals : (k, 3) float
+        Unit normals of the convex hull's faces (none for a flat part): separating axes.
     """
 
     name: str
@@ -51,6 +53,7 @@ class Solid:
     hi: np.ndarray
     area_normals: np.ndarray
     diagonal: float
+    hull_normals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     def projected_area(self, direction: np.ndarray) -> float:
         """Area of the part projected along `direction`, counted once per layer of surface
@@ -133,9 +136,11 @@ def solid(part: Part) -> Solid:
     tri = vertices[triangles]
     area_normals = 0.5 * np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     try:
-        hull = vertices[ConvexHull(vertices).vertices]
-    except QhullError:  # flat or degenerate: every vertex bounds it
-        hull = vertices
+        convex = ConvexHull(vertices)
+        hull = vertices[convex.vertices]
+        hull_normals = np.unique(np.round(convex.equations[:, :3], 9), axis=0)
+    except QhullError:  # flat or degenerate: every vertex bounds it, no face normal separates
+        hull, hull_normals = vertices, np.zeros((0, 3))
     man, status = _manifold(vertices, triangles)
     problem, repaired, volume = "", "", 0.0
     if status:
@@ -147,7 +152,7 @@ def solid(part: Part) -> Solid:
         if man.is_empty() or not volume > 0:
             problem, man, volume = "mesh encloses no volume", None, 0.0
     return Solid(part.name, man, problem, repaired, float(volume), np.asarray(hull, dtype=np.float64),
-                 vertices.min(axis=0), vertices.max(axis=0), area_normals, part.diagonal)
+                 vertices.min(axis=0), vertices.max(axis=0), area_normals, part.diagonal, hull_normals)
 
 
 def frame(direction: np.ndarray) -> np.ndarray:

@@ -169,8 +169,10 @@ class _Replay:
                     continue
                 if m_lo + distance < q_hi - self.slack:
                     short.add(q.name)
-                # Where the parts can meet: their spans along d and their boxes overlap.
+                # Where the parts can meet: their spans along d, their boxes and their convex
+                # hulls overlap.
                 t_start, t_stop = _box_interval(m, q, d, q_lo - m_hi, q_hi - m_lo, self.contact)
+                t_start, t_stop = _hull_interval(m, q, d, t_start, t_stop, self.contact)
                 if t_stop < max(t_start, 0.0):
                     continue
                 found = self._pair(index, m, q, d, axes, t_start, t_stop)
@@ -270,4 +272,25 @@ def _box_interval(m: Solid, q: Solid, d: np.ndarray, start: float, stop: float, 
             continue
         a, b = (q.lo[i] - gap - m.hi[i]) / d[i], (q.hi[i] + gap - m.lo[i]) / d[i]
         start, stop = max(start, min(a, b)), min(stop, max(a, b))
+    return start, stop
+
+
+def _hull_interval(m: Solid, q: Solid, d: np.ndarray, start: float, stop: float, gap: float) -> tuple[float, float]:
+    """Narrow [start, stop] to the travels at which the convex hull of `m` moved along `d`
+    can meet that of `q`: on every face normal of either hull (a separating axis for convex
+    sets) their projections must overlap within `gap`. Empty: stop < start."""
+    axes = np.vstack([m.hull_normals, q.hull_normals])
+    if len(axes) == 0:
+        return start, stop
+    pm, pq = m.hull @ axes.T, q.hull @ axes.T
+    m_lo, m_hi, q_lo, q_hi = pm.min(axis=0), pm.max(axis=0), pq.min(axis=0), pq.max(axis=0)
+    rate = axes @ d
+    still = np.abs(rate) < 1e-12
+    if np.any(still & ((m_lo > q_hi + gap) | (m_hi < q_lo - gap))):
+        return 0.0, -1.0
+    moving = ~still
+    a = (q_lo[moving] - gap - m_hi[moving]) / rate[moving]
+    b = (q_hi[moving] + gap - m_lo[moving]) / rate[moving]
+    if len(a):
+        start, stop = max(start, float(np.max(np.minimum(a, b)))), min(stop, float(np.min(np.maximum(a, b))))
     return start, stop
