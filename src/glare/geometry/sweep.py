@@ -262,6 +262,14 @@ class CollisionWorld:
             if part not in entry:
                 moving = self._swept(part, d)
             elif pair in self.tessellation_contacts:
+                # Samples deeper than the two chord errors cannot lie in a tessellation overlap,
+                # so one that enters the other part is a collision. Coal alone can miss one: a
+                # silhouette sweeping exactly along a facet of a hole of the same facets (a
+                # rivet pushed sideways in its hole) crosses the wall at a facet's edge.
+                depth = 2.0 * self.shrink + self.bodies[part].chord + self.bodies[other].chord
+                if (self._rays_enter(part, other, d, end, origins=self.bodies[part].samples_at(depth))
+                        or self._rays_enter(other, part, -d, end, origins=self.bodies[other].samples_at(depth))):
+                    return True
                 moving = self._swept(part, d, entry[part][0], tag="chord")
             else:
                 moving = self._swept(part, d, entry[part][0], tag=other)
