@@ -37,7 +37,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("path", help="assembly (STEP, mesh folder, or example:NAME)")
     parser.add_argument("--relations", type=Path, help="glare.relations/1 file (default: extract)")
-    parser.add_argument("--plan", type=Path, help="glare.plan/1 file whose failure report the page shows")
+    parser.add_argument("--plan", type=Path, help="glare.plan file whose failure report the page shows")
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--explode", type=int, default=25, help="exploded-view slider for the screenshot, 0..100")
     parser.add_argument("--screenshot", type=Path, help="save a screenshot of the loaded page here")

@@ -69,7 +69,7 @@ class RelationsFileError(InputError):
 
 
 class PlanFileError(InputError):
-    """A ``glare.plan/1`` file is malformed or inconsistent with the assembly."""
+    """A ``glare.plan`` file is malformed or inconsistent with the assembly."""
 
 
 class ConfigError(InputError):

@@ -131,6 +131,7 @@ def run(
     tolerances: Tolerances = TOLERANCES,
     exclude: Sequence[str] = (),
     strict: bool = False,
+    groups: bool = False,
     interference: float = 0.0,
     n_directions: int = _N_DIRECTIONS,
     seed: int = 0,
@@ -163,6 +164,8 @@ def run(
         Parts left out of the plan (``glare plan --exclude``).
     strict : bool
         Only the directions the relations allow: glare.plan with ``fallback=False``.
+    groups : bool
+        Let parts that block each other leave as one rigid unit (glare.plan's `groups`).
     interference : float
         Overlap depth (assembly units) glare's planner ignores.
     n_directions : int
@@ -204,8 +207,8 @@ def run(
         options given with another `planner`; and whatever the stages raise (bad files,
         unknown parts), unchanged.
     """
-    if planner is not None and (strict or interference or n_directions != _N_DIRECTIONS):
-        raise InputError("strict, interference and n_directions are options of glare.plan; "
+    if planner is not None and (strict or groups or interference or n_directions != _N_DIRECTIONS):
+        raise InputError("strict, groups, interference and n_directions are options of glare.plan; "
                          "another planner gets only the seed")
     report_progress = progress or _quiet
     timings: dict[str, float] = {}
@@ -234,7 +237,7 @@ def run(
             report_progress(done, total, f"removed {part}")
 
         planned = planner_fn(assembly, model, tolerances=tolerances, interference=interference, seed=seed,
-                             n_directions=n_directions, fallback=not strict,
+                             n_directions=n_directions, fallback=not strict, groups=groups,
                              progress=on_removal if progress else None)
     else:
         planned = planner(assembly, model, seed=seed)

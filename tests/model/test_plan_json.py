@@ -24,7 +24,7 @@ def test_round_trip(tmp_path):
     back = read_plan(path)
     assert plan_to_dict(back) == plan_to_dict(_plan())
     data = json.loads(path.read_text())
-    assert data["format"] == "glare.plan/1"
+    assert data["format"] == "glare.plan/2"
     assert data["assembly_order"] == ["base", "cap", "bolt"]
     assert data["steps"][0]["primitives"][0] == {"type": "twist", "axis": [0.0, 0.0, 1.0], "turns": 5.0, "pitch": 1.0}
     assert set(data["timings"]) >= {"total_s", "raycast_s", "directions_s", "collision_s", "symbolic_s"}
@@ -32,7 +32,7 @@ def test_round_trip(tmp_path):
 
 @pytest.mark.parametrize(
     "mutate, match",
-    [(lambda d: d.update(format="x"), "glare.plan/1"),
+    [(lambda d: d.update(format="x"), "glare.plan/1, glare.plan/2"),
      (lambda d: d["steps"][0].pop("part"), "step 0"),
      (lambda d: d["steps"][1].update(part="bolt"), "twice"),
      (lambda d: d["steps"][0].update(sdof="stuck"), "step 0")],
@@ -49,3 +49,24 @@ def test_not_json(tmp_path):
     p.write_text("{not json")
     with pytest.raises(PlanFileError, match="not valid JSON"):
         read_plan(p)
+
+
+def test_a_version_1_file_is_still_read():
+    data = plan_to_dict(_plan())
+    data["format"] = "glare.plan/1"
+    for step in data["steps"]:
+        del step["parts"]
+    back = plan_from_dict(data)
+    assert [s.parts for s in back.steps] == [(s.part,) for s in _plan().steps]
+
+
+def test_a_group_move_and_its_subplan_round_trip(tmp_path):
+    inner = Plan("pair", "", ("cap", "bolt"), True, (Step(0, "bolt", 0, "fits", (0, 0, 1), 5.0),
+                                                      Step(1, "cap", 1, "free", (0, 0, 1), 1.0)))
+    group = Step(0, "cap", 0, "free", (0, 0, 1), 30.0, parts=("cap", "bolt"), subplan=inner)
+    plan = Plan("demo", "", ("base", "cap", "bolt"), True, (group, Step(1, "base", 1, "free", (0, 0, 1), 1.0)))
+    back = read_plan(write_plan(plan, tmp_path / "g.json"))
+    assert back.steps[0].parts == ("cap", "bolt") and back.steps[0].is_group
+    assert [s.part for s in back.steps[0].subplan.steps] == ["bolt", "cap"]
+    assert back.assembly_order == ["base", "cap", "bolt"]
+    assert plan_to_dict(back) == plan_to_dict(plan)

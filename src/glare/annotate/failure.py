@@ -1,6 +1,6 @@
 """The failure loop: where planning stopped, and re-planning on the edited relations.
 
-A failed ``glare.plan/1`` says which parts were never removed, what blocked each tried
+A failed ``glare.plan`` says which parts were never removed, what blocked each tried
 direction, and in which state (``sdof``) the part was left. The page shows that with the
 relations of those parts, a person fixes them, and :func:`replan` runs the planner and its
 validator on the edited relations (the paper's re-annotation, section 3.1).
@@ -108,7 +108,7 @@ def failure_report(plan: Plan, relation_ids: dict[str, list[str]] | None = None)
         "blocked_by": {label: [part...]}, "tried": [{"label", "direction"}], "cones": [...]
         (:func:`blocked_cones`), "blockers": [part...], "relations": [id...]}], "interfering":
         [[a, b]...], "deep_overlaps": [{"parts", "share", "smaller", "message"}], "warnings":
-        [str...], "plan": <glare.plan/1 dict>}``.
+        [str...], "plan": <glare.plan/2 dict>}``.
     """
     relation_ids = relation_ids or {}
     unremoved = []
@@ -127,7 +127,7 @@ def failure_report(plan: Plan, relation_ids: dict[str, list[str]] | None = None)
         })
     return {
         "success": plan.success,
-        "removed": [s.part for s in plan.steps],
+        "removed": [name for s in plan.steps for name in s.parts],
         "unremoved": unremoved,
         "interfering": [list(p) for p in plan.interfering],
         "deep_overlaps": [{"parts": list(o.parts), "share": o.share, "smaller": o.smaller,

@@ -12,7 +12,7 @@ POST    ``/api/propose``    ``{"part_a", "face_a", "part_b", "face_b"}`` -> prop
 POST    ``/api/save``       ``{"base_version"[, "overwrite"]}`` -> state after an atomic save
 POST    ``/api/load_disk``  ``{"base_version"}`` drop unsaved edits, take the file on disk
 POST    ``/api/replan``     run the planner on the edited relations -> failure report + verdict
-POST    ``/api/load_plan``  ``{"path"}`` a ``glare.plan/1`` inside the project -> failure report
+POST    ``/api/load_plan``  ``{"path"}`` a ``glare.plan`` file inside the project -> failure report
 ======  ==================  ==============================================================
 
 Every POST needs ``Content-Type: application/json`` exactly (no other media type, which

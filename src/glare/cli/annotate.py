@@ -27,7 +27,7 @@ def _add_annotate(sub) -> None:
     p.add_argument("--relations", type=Path, default=None,
                    help="glare.relations/1 file to edit (default: <assembly name>.relations.json here; "
                         "extracted from the geometry when it does not exist yet)")
-    p.add_argument("--plan", type=Path, default=None, help="glare.plan/1 file whose failure report to show")
+    p.add_argument("--plan", type=Path, default=None, help="glare.plan file whose failure report to show")
     p.add_argument("--port", type=int, default=8000, help="port on 127.0.0.1 (default 8000; 0 picks a free one)")
     p.add_argument("--strict", action="store_true",
                    help="re-plan strictly by the relations (the paper's mode: no whole-sphere fallback)")

@@ -59,7 +59,7 @@ def print_cost_change(before: Cost, after: Cost) -> None:
 def _add_optimize(sub) -> None:
     parser = sub.add_parser(
         "optimize", help="reorder a plan's steps for minimum robot time (motion + tool changes)",
-        description="Reorder the steps of a glare.plan/1 file for minimum robot time, keeping every "
+        description="Reorder the steps of a glare.plan file for minimum robot time, keeping every "
                     "precedence, and write the plan with its cost filled.",
     )
     parser.add_argument("plan", type=Path, metavar="PLAN.json", help="plan file from `glare plan`")

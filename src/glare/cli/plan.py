@@ -40,13 +40,15 @@ def steps_table(plan: Plan) -> Table:
 
     from ..model.plan import direction_label
 
-    table = Table(title=f"{plan.assembly_name}: {len(plan.steps)} of {len(plan.parts)} parts removed "
+    removed = sum(len(s.parts) for s in plan.steps)
+    table = Table(title=f"{plan.assembly_name}: {removed} of {len(plan.parts)} parts removed "
                         f"({'success' if plan.success else 'incomplete'})", title_justify="left")
     for name, justify in (("#", "right"), ("level", "right"), ("part", "left"), ("sdof", "left"),
                           ("direction", "left"), ("distance", "right"), ("tool", "left"), ("primitives", "left")):
         table.add_column(name, justify=justify, no_wrap=name in ("part", "direction"))
     for s in plan.steps:
-        table.add_row(str(s.index), str(s.level), s.part, s.sdof.value, direction_label(s.direction),
+        moving = s.part if not s.is_group else " + ".join(s.parts) + " (one unit)"
+        table.add_row(str(s.index), str(s.level), moving, s.sdof.value, direction_label(s.direction),
                       f"{s.distance:.4g}", s.tool, _primitives(s))
     t = plan.timings
     table.caption = (f"{plan.units}; time {t.total_s:.2f} s (relations {t.relations_s:.2f}, rays {t.raycast_s:.2f}, "
@@ -88,7 +90,7 @@ def _tolerances(cls: str | None):
 @command
 def _add_plan(sub) -> None:
     p = sub.add_parser(
-        "plan", help="plan the disassembly of an assembly and write glare.plan/1 JSON",
+        "plan", help="plan the disassembly of an assembly and write glare.plan/2 JSON",
         description="Load an assembly, take its relations from --relations or extract them geometrically, and plan "
                     "its disassembly by translations: relative spaces, visibility rays and collision-checked removal. "
                     "Prints one row per step; exits 3 when some part cannot be removed (the plan is still written).",
@@ -104,6 +106,9 @@ def _add_plan(sub) -> None:
     p.add_argument("--directions", type=int, default=200, help="sphere lattice size per relative space (default 200)")
     p.add_argument("--strict", action="store_true",
                    help="only the directions the relations allow (the paper's mode; no whole-sphere fallback)")
+    p.add_argument("--groups", action="store_true",
+                   help="when no single part can leave, move parts that block each other as one unit (glare.plan/2 "
+                        "group steps; the warnings name groups that never come apart)")
     p.add_argument("--exclude", action="append", default=[], metavar="NAME",
                    help="leave part NAME out of the plan (a design variant, a broken part); repeatable")
     from .optimize import add_robot_arguments
@@ -128,7 +133,8 @@ def _cmd_plan(args) -> int:
         robot = load_robot(args.robot)
     with progress_bar("plan") as progress:
         result = run(args.path, relations=args.relations or "extract", tolerances=_tolerances(args.tolerance),
-                     exclude=args.exclude, strict=args.strict, interference=args.interference, seed=args.seed,
+                     exclude=args.exclude, strict=args.strict, groups=args.groups, interference=args.interference,
+                     seed=args.seed,
                      n_directions=args.directions, optimize=args.optimize, robot=robot, method=args.method,
                      validate=False, report=args.report, progress=progress)
     if result.optimized is not None:
@@ -165,7 +171,7 @@ def _add_validate(sub) -> None:
                     "exits 1 when the plan is invalid.",
     )
     p.add_argument("assembly", type=Path, help="STEP file or folder of per-part meshes the plan was made for")
-    p.add_argument("plan", type=Path, help="glare.plan/1 file")
+    p.add_argument("plan", type=Path, help="glare.plan file")
     p.add_argument("--interference", type=float, default=0.0,
                    help="extra overlap depth to allow, as given to glare plan (default 0)")
     p.add_argument("--strict", action="store_true", help="pairs the checker cannot judge make the plan invalid")

@@ -16,12 +16,12 @@ def _add_report(sub) -> None:
         "report",
         help="pictures and an HTML report of a plan (assembled, exploded, each step, GIF)",
         description=(
-            "Render PLAN (a glare.plan/1 file) on ASSEMBLY headlessly and write assembled.png, exploded.png, "
+            "Render PLAN (a glare.plan file) on ASSEMBLY headlessly and write assembled.png, exploded.png, "
             "step_NNN.png, disassembly.gif and a self-contained index.html (summary, step table with primitives, "
             "tools and costs, relation summary, failure report) to -o."
         ),
     )
-    p.add_argument("plan", type=Path, help="plan file (glare.plan/1 JSON)")
+    p.add_argument("plan", type=Path, help="plan file (glare.plan/2 JSON)")
     p.add_argument("assembly", type=Path, help="the assembly the plan was made for (STEP file or mesh folder)")
     p.add_argument("-o", "--output", type=Path, required=True, help="folder to write the report into")
     p.add_argument("--relations", type=Path, default=None, help="relations file to summarise (glare.relations/1)")

@@ -1,4 +1,9 @@
-"""The ``glare.plan/1`` file (format in DESIGN.md): read and write with validation."""
+"""The ``glare.plan/2`` file (format in DESIGN.md): read and write with validation.
+
+Version 2 adds, per step, ``parts`` (every part the step moves: one, or a group that leaves
+as one unit) and ``subplan`` (how a group comes apart once out). ``glare.plan/1`` files
+(one part per step) are still read.
+"""
 
 from __future__ import annotations
 
@@ -12,9 +17,11 @@ from ..model.overlap import RestOverlap
 from ..model.plan import Cost, Plan, Primitive, Step, Timings, Unremoved
 from .atomic import atomic_write_text, read_json
 
-__all__ = ["FORMAT", "plan_to_dict", "plan_from_dict", "read_plan", "write_plan"]
+__all__ = ["FORMAT", "READABLE", "plan_to_dict", "plan_from_dict", "read_plan", "write_plan"]
 
-FORMAT = "glare.plan/1"
+FORMAT = "glare.plan/2"
+#: Formats the reader accepts.
+READABLE = ("glare.plan/1", FORMAT)
 
 
 def _r(x, nd=9):
@@ -49,6 +56,8 @@ def plan_to_dict(plan: Plan) -> dict:
                 "tool": s.tool, "primitives": [_primitive_to_dict(p) for p in s.primitives],
                 "blocked_by": s.blocked_by, "subgraph": s.subgraph, "after": list(s.after),
                 "position": None if s.position is None else [_r(x, 6) for x in s.position],
+                "parts": list(s.parts),
+                **({"subplan": plan_to_dict(s.subplan)} if s.subplan is not None else {}),
             }
             for s in plan.steps
         ],
@@ -74,12 +83,12 @@ def _known(cls, data: dict) -> dict:
 
 
 def plan_from_dict(data, assembly: Assembly | None = None) -> Plan:
-    """Validate a parsed ``glare.plan/1`` document and build the :class:`Plan`.
+    """Validate a parsed ``glare.plan/2`` (or ``/1``) document and build the :class:`Plan`.
 
     With `assembly`, every part the plan names must exist in it.
     """
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise PlanFileError(f"not a {FORMAT} document (its 'format' field must be {FORMAT!r})")
+    if not isinstance(data, dict) or data.get("format") not in READABLE:
+        raise PlanFileError(f"not a glare plan document (its 'format' field must be one of {', '.join(READABLE)})")
     try:
         info = data["assembly"]
         steps = []
@@ -94,6 +103,8 @@ def plan_from_dict(data, assembly: Assembly | None = None) -> Plan:
                     subgraph=int(s.get("subgraph", 0)),
                     after=tuple(str(p) for p in s.get("after", [])),
                     position=s.get("position"),
+                    parts=tuple(str(p) for p in s.get("parts", [])),
+                    subplan=plan_from_dict(s["subplan"], assembly) if s.get("subplan") is not None else None,
                 ))
             except (KeyError, TypeError, ValueError) as exc:
                 raise PlanFileError(f"step {i}: malformed ({exc})") from None
@@ -105,7 +116,7 @@ def plan_from_dict(data, assembly: Assembly | None = None) -> Plan:
         )
         plan = Plan(
             assembly_name=str(info.get("name", "")), source=str(info.get("source", "")),
-            parts=tuple(info.get("parts", [s.part for s in steps])), success=bool(data["success"]),
+            parts=tuple(info.get("parts", [p for s in steps for p in s.parts])), success=bool(data["success"]),
             steps=tuple(steps), unremoved=unremoved, units=str(data.get("units", "mm")),
             cost=Cost(**_known(Cost, data.get("cost", {}))), timings=Timings(**_known(Timings, data.get("timings", {}))),
             interfering=tuple(tuple(p) for p in data.get("interfering", [])), seed=int(data.get("seed", 0)),
@@ -124,10 +135,10 @@ def plan_from_dict(data, assembly: Assembly | None = None) -> Plan:
                 raise PlanFileError(f"step {s.index}: primitive direction must have 3 components")
     if assembly is not None:
         known = set(assembly.names)
-        for name in [s.part for s in plan.steps] + [u.part for u in plan.unremoved]:
+        for name in [p for s in plan.steps for p in s.parts] + [u.part for u in plan.unremoved]:
             if name not in known:
                 raise PlanFileError(f"the plan names part {name!r}, which the assembly {assembly.name!r} does not have")
-    seen = [s.part for s in plan.steps]
+    seen = [p for s in plan.steps for p in s.parts]
     if len(seen) != len(set(seen)):
         raise PlanFileError("the plan removes some part twice")
     return plan

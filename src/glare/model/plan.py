@@ -1,6 +1,6 @@
 """Disassembly plans: steps with directions and manipulation primitives.
 
-Dataclasses only. The ``glare.plan/1`` JSON lives in :mod:`glare.io.plan_json`.
+Dataclasses only. The ``glare.plan/2`` JSON lives in :mod:`glare.io.plan_json`.
 """
 
 from __future__ import annotations
@@ -68,13 +68,14 @@ class Primitive:
 
 @dataclass(frozen=True, slots=True)
 class Step:
-    """Removal of one part.
+    """Removal of one part, or of a group of parts that leaves as one rigid unit.
 
     Attributes
     ----------
     index : int
         Position in disassembly order, from 0.
     part : str
+        The part removed; for a group move, the one the robot grasps (the group's first).
     level : int
         Visibility level j of the removal (paper algorithm 2); parts of one level are
         removable in the same assembly state.
@@ -97,6 +98,12 @@ class Step:
         full assembly. Any order that removes these before this part is valid.
     position : (3,) float tuple or None
         Grasp point: the part's centroid at the assembled pose (for robot motion times).
+    parts : tuple of str
+        Every part this step moves, `part` first: ``(part,)`` for a single part, more for a
+        group move (parts that block each other and leave together).
+    subplan : Plan or None
+        For a group move: how the group comes apart on its own, once out; None when it does
+        not (it stays one unit) or for a single part.
     """
 
     index: int
@@ -111,8 +118,11 @@ class Step:
     subgraph: int = 0
     after: tuple[str, ...] = ()
     position: tuple[float, float, float] | None = None
+    parts: tuple[str, ...] = ()
+    subplan: Plan | None = None
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "parts", (self.part,) + tuple(p for p in self.parts if p != self.part))
         object.__setattr__(self, "sdof", SDof(self.sdof))
         object.__setattr__(self, "after", tuple(self.after))
         if self.position is not None:
@@ -124,6 +134,11 @@ class Step:
     @property
     def vector(self) -> np.ndarray:
         return np.array(self.direction)
+
+    @property
+    def is_group(self) -> bool:
+        """Whether the step moves more than one part."""
+        return len(self.parts) > 1
 
 
 @dataclass(frozen=True, slots=True)
@@ -218,11 +233,12 @@ class Plan:
     @property
     def assembly_order(self) -> list[str]:
         """Reverse of the disassembly order; parts never removed come first (they stay as the base)."""
-        return [u.part for u in self.unremoved] + [s.part for s in reversed(self.steps)]
+        return [u.part for u in self.unremoved] + [p for s in reversed(self.steps) for p in s.parts]
 
     def step(self, part: str) -> Step:
+        """The step that removes `part` (alone or in a group)."""
         for s in self.steps:
-            if s.part == part:
+            if part in s.parts:
                 return s
         raise KeyError(f"plan has no step for part {part!r}")
 

@@ -117,16 +117,17 @@ def clearance_distances(assembly: Assembly, steps: Sequence[Step]) -> np.ndarray
     """
     directions = np.array([s.direction for s in steps], dtype=np.float64).reshape(len(steps), 3)
     reach = np.full(len(steps), -np.inf)  # farthest extent of any other part along each direction
-    own = np.zeros(len(steps))
-    index = {s.part: i for i, s in enumerate(steps)}
+    own = np.full(len(steps), np.inf)  # nearest extent of what each step moves (all of a group)
+    index = {name: i for i, s in enumerate(steps) for name in s.parts}
     for part in assembly:
         projected = part.vertices @ directions.T  # (v, n)
         top = projected.max(axis=0)
         mine = index.get(part.name)
         if mine is not None:
-            own[mine] = projected[:, mine].min()
+            own[mine] = min(own[mine], projected[:, mine].min())
             top[mine] = -np.inf
         reach = np.maximum(reach, top)
+    own[~np.isfinite(own)] = 0.0
     planned = np.array([s.distance for s in steps])
     return np.maximum(planned, np.maximum(reach - own, 0.0))
 

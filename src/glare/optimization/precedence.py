@@ -84,7 +84,7 @@ def precedence_matrix(steps: Sequence[Step], interfering: Sequence[tuple[str, st
     ([[0, 1], [0, 0]], 'after')
     """
     n = len(steps)
-    index = {s.part: i for i, s in enumerate(steps)}
+    index = {name: i for i, s in enumerate(steps) for name in s.parts}
     before = np.zeros((n, n), dtype=bool)
     if any(s.after for s in steps):
         for b, step in enumerate(steps):

@@ -47,9 +47,10 @@ from ..geometry.rays import RayScene
 from ..geometry.sampling import surface_samples
 from ..geometry.sweep import CollisionWorld
 from ..model.assembly import Assembly
-from ..model.plan import Plan, Step, Timings, Unremoved, direction_label
+from ..model.plan import Plan, Primitive, PrimitiveType, Step, Timings, Unremoved, direction_label
 from ..model.relation import Relation, RelationalModel, RelationType
 from ..tolerances import TOLERANCES, Tolerances
+from .groups import blocking_groups, free_group_direction, group_directions
 from .primitives import removal_primitives
 from .space import RelativeSpace, relative_space
 from .visibility import cast_escape_rays, cluster_directions
@@ -131,8 +132,10 @@ def _supports(relations: list[Relation], up: np.ndarray | None) -> set[str]:
 
 class _Planner:
     def __init__(self, assembly, relations, *, tolerances, interference, n_directions, n_samples, seed, up,
-                 max_candidates, progress, fallback=True):
+                 max_candidates, progress, fallback=True, groups=False):
         self.fallback = fallback
+        self.groups = groups
+        self.notes: list[str] = []
         self.assembly = assembly
         self.relations = relations
         self.tolerances = tolerances
@@ -273,7 +276,18 @@ class _Planner:
                 if removed:
                     break
             if not removed:
-                break
+                unit = self._group_step(len(steps), level, state, names, rels) if self.groups else None
+                if unit is None:
+                    break
+                steps.append(unit)
+                for part in unit.parts:
+                    state.discard(part)
+                    for mode in ("relations", "sphere"):
+                        self.cache.pop((part, mode), None)
+                if self.progress is not None:
+                    self.progress(len(names) - len(state), total, " + ".join(unit.parts))
+                level += 1
+                continue
             gone = [n for n in names if n not in state]
             for part, sg, outcome, tried in removed:
                 steps.append(self.step(len(steps), part, level, sg, outcome, rels, tried, gone))
@@ -288,7 +302,7 @@ class _Planner:
         t0 = time.perf_counter()
         deep = deep_overlaps(self.assembly, pairs=[tuple(p) for p in self.world.interfering])
         self.times["collision_s"] += time.perf_counter() - t0
-        warnings = list(self.assembly.warnings) + [o.message(self.assembly.units) for o in deep]
+        warnings = list(self.assembly.warnings) + self.notes + [o.message(self.assembly.units) for o in deep]
         measured = {o.parts for o in deep}
         warnings += [f"{a} and {b} overlap at rest deeper than any thread or press fit; judged on exact volumes"
                      for a, b in sorted(tuple(sorted(p)) for p in self.world.deep) if (a, b) not in measured]
@@ -297,6 +311,60 @@ class _Planner:
             success=not state, steps=tuple(steps), unremoved=tuple(unremoved), units=self.assembly.units,
             interfering=tuple(sorted(tuple(sorted(p)) for p in self.world.interfering)),
             deep_overlaps=tuple(deep), warnings=tuple(warnings),
+        )
+
+    # -- group moves ------------------------------------------------------------------------
+    def _group_step(self, index: int, level: int, state: set[str], names: list[str], rels) -> Step | None:
+        """A rigid move of parts that block each other (see :mod:`.groups`), or None.
+
+        The parts the tries found blocking each other come first, smallest group first;
+        the whole remainder last (it leaves as one unit: nothing else is in its way). A
+        group that leaves part of the assembly behind is then planned on its own as the
+        step's subplan; one that never comes apart is named in the plan's warnings.
+        """
+        t0 = time.perf_counter()
+        blocked: dict[str, set[str]] = {}
+        for (part, _), outcome in self.cache.items():
+            if part in state:
+                blocked.setdefault(part, set()).update(b for _, found in outcome.tried for b in found)
+        everything = tuple(sorted(state))
+        candidates = [g for g in blocking_groups(blocked, state) if g != everything] + [everything]
+        found = None
+        for group in candidates:
+            if group == everything:
+                found = group, (np.array([0.0, 0.0, 1.0]) if self.up is None else self.up), 0.0
+                break
+            leaves = free_group_direction(self.world, group, state, group_directions(self.up))
+            if leaves is not None:
+                found = (group, *leaves)
+                break
+        self.times["collision_s"] += time.perf_counter() - t0
+        if found is None:
+            return None
+        group, d, distance = found
+        lead = max(group, key=lambda p: (self.volume[p], p))
+        subplan = None
+        if group != everything:
+            inner = plan(self.assembly.subset(list(group)),
+                         RelationalModel(tuple(r for r in self.relations if set(r.parts) <= set(group)),
+                                         threaded=self.relations.threaded),
+                         tolerances=self.tolerances, interference=self.world.interference,
+                         n_directions=self.n_directions, up=self.up, max_candidates=self.max_candidates,
+                         fallback=self.fallback, groups=True)
+            if inner.success and not (len(inner.steps) == 1 and inner.steps[0].is_group):
+                subplan = inner
+        if subplan is None:
+            self.notes.append(f"inseparable by translation: {', '.join(group)} leave as one unit")
+        outside = [r for r in rels if lead in r.parts and r.other(lead) not in group]
+        gone = [n for n in names if n not in state]
+        after = sorted({b for part in group for b in self.world.sweep(part, d, gone).blockers})
+        return Step(
+            index=index, part=lead, level=level,
+            sdof=relative_space(lead, outside, n_directions=6, tolerances=self.tolerances).sdof,
+            direction=d, distance=distance,
+            primitives=(Primitive(PrimitiveType.MOVE, direction=d, distance=distance), Primitive(PrimitiveType.PUT)),
+            after=tuple(after), position=self.assembly.part(lead).mesh.centroid,
+            parts=(lead,) + tuple(p for p in group if p != lead), subplan=subplan,
         )
 
     def _cost(self, part: str, own: list[Relation]) -> int:
@@ -347,6 +415,7 @@ def plan(
     up=(0.0, 0.0, 1.0),
     max_candidates: int = 8,
     fallback: bool = True,
+    groups: bool = False,
     progress=None,
 ) -> Plan:
     """Plan the disassembly of `assembly` by translations (paper algorithms 1–3).
@@ -381,6 +450,11 @@ def plan(
         part along the whole sphere (default). False is the paper's strict mode: the
         relations alone decide where a part may go, so a wrong relation makes planning fail
         and a person re-annotates (the annotator's failure loop).
+    groups : bool
+        When no single part can leave, move a group of parts that block each other as one
+        rigid unit (:mod:`.groups`), with its own subplan where it comes apart on its own;
+        the plan's warnings name the groups that never do. Off by default: a plan without
+        it fails where translations of single parts do not separate the assembly.
     progress : callable or None
         Called as ``progress(removed, total, part)`` after each removal.
 
@@ -416,7 +490,8 @@ def plan(
     _check_relations(assembly, relations)
     planner = _Planner(assembly, relations, tolerances=tolerances, interference=interference,
                        n_directions=int(n_directions), n_samples=int(n_samples), seed=seed, up=up,
-                       max_candidates=int(max_candidates), progress=progress, fallback=bool(fallback))
+                       max_candidates=int(max_candidates), progress=progress, fallback=bool(fallback),
+                       groups=bool(groups))
     result = planner.run()
     total = time.perf_counter() - t_start
     t = planner.times

@@ -60,8 +60,8 @@ def exploded_offsets(assembly: Assembly, plan: Plan, *, spread: float = 0.6) -> 
     """
     n = len(plan.steps)
     scale = spread * assembly.diagonal
-    return {s.part: np.asarray(s.direction) * scale * (n - k) / n
-            for k, s in enumerate(plan.steps) if s.part in assembly}
+    return {name: np.asarray(s.direction) * scale * (n - k) / n
+            for k, s in enumerate(plan.steps) for name in s.parts if name in assembly}
 
 
 def _labelled(assembly: Assembly, image_frame: tuple[np.ndarray, Frame], supersample: int) -> np.ndarray:
@@ -121,7 +121,8 @@ def step_caption(step: Step, total: int) -> str:
             actions.append(f"{p.type.value} {label}{dist}")
     if not actions:
         actions.append(f"move {direction_label(step.direction)} {step.distance:.1f}")
-    return f"step {step.index + 1}/{total}: {step.part}   {', '.join(actions)}   [{step.tool}]"
+    moving = step.part if not step.is_group else f"{' + '.join(step.parts)} (one unit)"
+    return f"step {step.index + 1}/{total}: {moving}   {', '.join(actions)}   [{step.tool}]"
 
 
 def _part_center(assembly: Assembly, step: Step) -> np.ndarray:
@@ -142,9 +143,9 @@ def render_step(assembly: Assembly, plan: Plan, k: int, *, camera: Camera | None
     """
     step = plan.steps[k]
     camera = camera or fit_camera(assembly.bounds, width, height)
-    before = [s.part for s in plan.steps[:k] if s.part in assembly]
+    before = [name for s in plan.steps[:k] for name in s.parts if name in assembly]
     image, _ = _render_with_frame(
-        assembly, camera, highlight=step.part,
+        assembly, camera, highlight=list(step.parts),
         faded=before if removed == "fade" else (), hidden=before if removed == "hide" else (),
     )
     center_xy, _ = camera.project(_part_center(assembly, step)[None])
@@ -155,7 +156,7 @@ def render_step(assembly: Assembly, plan: Plan, k: int, *, camera: Camera | None
 
 def render_unremoved(assembly: Assembly, plan: Plan, *, width: int = 800, height: int = 600) -> np.ndarray:
     """(h, w, 3) uint8: the state where planning stopped; stuck parts in the highlight colour."""
-    gone = [s.part for s in plan.steps if s.part in assembly]
+    gone = [name for s in plan.steps for name in s.parts if name in assembly]
     stuck = {u.part for u in plan.unremoved if u.part in assembly}
     remaining = [n for n in assembly.names if n not in set(gone)]
     camera = fit_camera(assembly.subset(remaining).bounds if remaining else assembly.bounds, width, height)
@@ -194,21 +195,22 @@ def animation_frames(assembly: Assembly, plan: Plan, *, width: int = 480, height
     gone: list[str] = []
     yield finish(render_frame(assembly, big, colors=colors), f"{assembly.name}: assembled")
     for k, step in enumerate(plan.steps):
-        if step.part not in assembly:
+        moved = [name for name in step.parts if name in assembly]
+        if not moved:
             continue
-        static = render_frame(assembly, big, colors=colors, hidden=gone + [step.part])
-        part = assembly.part(step.part)
+        static = render_frame(assembly, big, colors=colors, hidden=gone + moved)
+        parts = [assembly.part(name) for name in moved]
         travel = float(np.clip(step.distance, 0.15 * assembly.diagonal, travel_max))
         caption = step_caption(step, n)
         for f in range(frames_per_step + 1):
             offset = np.asarray(step.direction) * travel * f / frames_per_step
-            moving = rasterize([(part.vertices + offset, part.triangles)], big, [HIGHLIGHT])
+            moving = rasterize([(p.vertices + offset, p.triangles) for p in parts], big, [HIGHLIGHT] * len(parts))
             nearer = moving.depth < static.depth
             color = static.color.copy()
             color[nearer] = moving.color[nearer]
             owner = np.where(nearer, names.index(step.part), static.part)
             yield finish(Frame(color, np.minimum(moving.depth, static.depth), owner), caption)
-        gone.append(step.part)
+        gone += moved
     remaining = [u.part for u in plan.unremoved]
     final = render_frame(assembly, big, colors=colors, hidden=gone)
     yield finish(final, "disassembled" if not remaining else f"stuck: {', '.join(remaining[:4])}")

@@ -116,8 +116,9 @@ def plan_html(assembly: Assembly, plan: Plan, images: dict[str, bytes], relation
     )
     steps = _table(
         ["#", "part", "level", "sdof", "direction", "distance", "tool", "primitives", "after"],
-        [(s.index + 1, s.part, s.level, s.sdof.value, direction_label(s.direction), f"{s.distance:.1f}", s.tool,
-          primitives_text(s), ", ".join(s.after) or "-") for s in plan.steps],
+        [(s.index + 1, s.part if not s.is_group else " + ".join(s.parts) + " (one unit)", s.level, s.sdof.value,
+          direction_label(s.direction), f"{s.distance:.1f}", s.tool, primitives_text(s), ", ".join(s.after) or "-")
+         for s in plan.steps],
         numeric=(0, 2, 5),
     )
     views = "".join(
@@ -186,8 +187,8 @@ def write_plan_report(assembly: Assembly, plan: Plan, out_dir, relations: Relati
     """
     if removed not in ("fade", "hide"):
         raise InputError(f"removed must be 'fade' or 'hide', got {removed!r}")
-    unknown = [s.part for s in plan.steps if s.part not in assembly] + [u.part for u in plan.unremoved
-                                                                          if u.part not in assembly]
+    unknown = [name for s in plan.steps for name in s.parts if name not in assembly] + [
+        u.part for u in plan.unremoved if u.part not in assembly]
     if unknown:
         raise InputError(f"the plan names parts the assembly {assembly.name!r} lacks: {', '.join(unknown[:5])}; "
                          "give the assembly the plan was made for")

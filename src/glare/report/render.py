@@ -19,6 +19,7 @@ Examples
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -401,11 +402,13 @@ def render_frame(assembly: Assembly, camera: Camera, *, colors=None, hidden=(), 
     an x-rayed highlight does not change it. Parameters as in :func:`render`.
     """
     names = assembly.names
-    for name in list(hidden) + list(faded) + ([highlight] if highlight else []):
+    # One part, or the parts of a group move, drawn in the highlight colour.
+    marked = [highlight] if isinstance(highlight, str) else list(highlight or ())
+    for name in list(hidden) + list(faded) + marked:
         assembly.part(name)
     base = part_colors(len(names)).astype(np.float64) if colors is None else _color_table(colors, names)
-    if highlight is not None:
-        base[names.index(highlight)] = HIGHLIGHT
+    for name in marked:
+        base[names.index(name)] = HIGHLIGHT
     gone = set(hidden) | set(faded)
     solid = [n for n in names if n not in gone]
     frame = rasterize(_meshes(assembly, solid, offsets), camera, base[[names.index(n) for n in solid]])
@@ -415,11 +418,12 @@ def render_frame(assembly: Assembly, camera: Camera, *, colors=None, hidden=(), 
     if ghosts:
         ghost = rasterize(_meshes(assembly, ghosts, offsets), camera, base[[names.index(n) for n in ghosts]])
         frame = composite(frame, ghost, ghost_alpha)
-    if highlight is not None and xray and highlight not in gone:
+    shown = [n for n in marked if n not in gone]
+    if shown and xray:
         # The part a step removes is often inside others (an ink tube in a pen body): show
         # its hidden portion through them, so the picture always shows which part leaves.
-        alone = rasterize(_meshes(assembly, [highlight], offsets), camera, [HIGHLIGHT])
-        hidden_part = np.isfinite(alone.depth) & (frame.part != names.index(highlight))
+        alone = rasterize(_meshes(assembly, shown, offsets), camera, [HIGHLIGHT] * len(shown))
+        hidden_part = np.isfinite(alone.depth) & ~np.isin(frame.part, [names.index(n) for n in shown])
         color = frame.color.copy()
         color[hidden_part] = 0.35 * frame.color[hidden_part] + 0.65 * alone.color[hidden_part]
         frame = Frame(color, frame.depth, frame.part)
@@ -439,7 +443,7 @@ def _color_table(colors, names) -> np.ndarray:
 
 
 def render(assembly: Assembly, *, camera: Camera | None = None, width: int = 800, height: int = 600,
-           colors=None, hidden=(), faded=(), highlight: str | None = None, offsets=None,
+           colors=None, hidden=(), faded=(), highlight: str | Sequence[str] | None = None, offsets=None,
            supersample: int = 2, labels: bool = False, xray: bool = True, azimuth_deg: float = 35.0,
            elevation_deg: float = 25.0, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     """Render an assembly headlessly.
@@ -457,8 +461,8 @@ def render(assembly: Assembly, *, camera: Camera | None = None, width: int = 800
         Parts not drawn (already removed).
     faded : iterable of str
         Parts drawn translucent, never occluding the others.
-    highlight : str or None
-        Part drawn in :data:`HIGHLIGHT`.
+    highlight : str, sequence of str, or None
+        Part (or the parts of a group move) drawn in :data:`HIGHLIGHT`.
     offsets : dict of str to (3,) float or None
         Translation of parts (exploded views, animation), model units.
     supersample : int

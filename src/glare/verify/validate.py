@@ -6,6 +6,7 @@ See :mod:`glare.verify` for the method and its reasons.
 from __future__ import annotations
 
 import enum
+from dataclasses import replace
 import time
 
 import numpy as np
@@ -50,9 +51,10 @@ def validate(
 ) -> ValidationReport:
     """Replay `plan` on `assembly`; judge each removal by the overlap volumes along its travel.
 
-    Each step moves its part along its direction against every part still in place (all
-    parts not yet removed, including those the plan leaves), from the assembled pose until
-    it is past all of them: the removal to infinity that the plan implies.
+    Each step moves its part, or its group of parts as one rigid unit, along its direction
+    against every part still in place (all parts not yet removed, including those the plan
+    leaves), from the assembled pose until it is past all of them: the removal to infinity
+    that the plan implies. A group's subplan is replayed on the group alone.
 
     Parameters
     ----------
@@ -92,25 +94,33 @@ def validate(
     rays = _as_ray_check(rays)
     known = set(assembly.names)
     for s in plan.steps:
-        if s.part not in known:
-            raise PlanFileError(f"the plan removes {s.part!r}, which the assembly {assembly.name!r} does not have")
+        for name in s.parts:
+            if name not in known:
+                raise PlanFileError(f"the plan removes {name!r}, which the assembly {assembly.name!r} does not have")
     replay = _Replay(assembly, tolerances, interference, rays, n_samples, seed)
     failures: list[StepFailure] = []
     remaining = list(assembly.names)
     seen: set[str] = set()
     checked = 0
     for step in plan.steps:
-        if step.part in seen:
-            failures.append(StepFailure(step.index, step.part, "duplicate"))
+        twice = [name for name in step.parts if name in seen]
+        if twice:
+            failures.append(StepFailure(step.index, ", ".join(twice), "duplicate"))
             continue
-        seen.add(step.part)
+        seen.update(step.parts)
         d = np.asarray(step.direction, dtype=np.float64)
         if np.isfinite(d).all() and abs(np.linalg.norm(d) - 1.0) <= 1e-6:
             checked += 1
-            failures += replay.step(step.index, (step.part,), d, step.distance, remaining)
+            # A group moves as one rigid unit: its parts are swept against the rest only.
+            failures += replay.step(step.index, step.parts, d, step.distance, remaining)
         else:
             failures.append(StepFailure(step.index, step.part, "direction", detail=f"not a unit vector: {tuple(d)}"))
-        remaining.remove(step.part)
+        for name in step.parts:
+            remaining.remove(name)
+        if step.subplan is not None:
+            inner = validate(assembly.subset(list(step.parts)), step.subplan, tolerances=tolerances,
+                             interference=interference, strict=strict, rays=rays, n_samples=n_samples, seed=seed)
+            failures += [replace(f, detail=f"in the subplan of step {step.index}: {f.detail}") for f in inner.failures]
     if plan.success and remaining:
         failures.append(StepFailure(-1, ", ".join(remaining), "success", (), "the plan claims success but leaves them"))
     if strict:

@@ -774,12 +774,15 @@ function renderFailure() {
 
 function renderPlan(f) {
   const steps = f ? f.plan.steps : [];
-  app.step.of = new Map(steps.map((s, i) => [s.part, { order: i, direction: s.direction, distance: s.distance }]));
+  // A group step (glare.plan/2) moves all its parts together.
+  const moving = (s) => s.parts || [s.part];
+  app.step.of = new Map(steps.flatMap((s, i) => moving(s).map((p) => [p, { order: i, direction: s.direction, distance: s.distance }])));
   const slider = $('step');
   slider.max = String(steps.length);
   if (Number(slider.value) > steps.length) slider.value = String(steps.length);
   app.step.pos = Math.min(app.step.pos, steps.length);
-  $('plan-summary').textContent = f ? (f.success ? `all ${steps.length} parts removed` : `${steps.length} removal(s), then stuck`) : '';
+  const removed = steps.reduce((n, s) => n + moving(s).length, 0);
+  $('plan-summary').textContent = f ? (f.success ? `all ${removed} parts removed` : `${steps.length} removal(s), then stuck`) : '';
   const plan = $('plan');
   plan.innerHTML = '';
   if (!f) return;
@@ -794,7 +797,8 @@ function renderPlan(f) {
     const tr = document.createElement('tr');
     tr.dataset.step = String(i);
     tr.title = 'Show the plan up to this step';
-    tr.append(text('td', String(i + 1)), text('td', s.part), text('td', directionLabel(s.direction)),
+    const who = moving(s).length > 1 ? `${moving(s).join(' + ')} (one unit)` : s.part;
+    tr.append(text('td', String(i + 1)), text('td', who), text('td', directionLabel(s.direction)),
       text('td', s.distance.toFixed(1)), text('td', `${s.primitives.map((p) => p.type).join(' ')} · ${s.tool}`));
     tr.addEventListener('click', () => goToStep(i + 1));
     body.append(tr);
@@ -828,7 +832,8 @@ function renderStepLabel() {
   if (k === 0) { $('step-label').textContent = `assembled: drag the slider or press Play to take it apart (${steps.length} steps)`; return; }
   const s = steps[k - 1];
   const left = f.unremoved.length && k === steps.length ? `; then stuck: ${f.unremoved.map((u) => u.part).join(', ')}` : '';
-  $('step-label').textContent = `step ${k} of ${steps.length}: ${s.part} leaves along ${directionLabel(s.direction)}`
+  const who = (s.parts || [s.part]).length > 1 ? `${s.parts.join(' + ')} leave as one unit` : `${s.part} leaves`;
+  $('step-label').textContent = `step ${k} of ${steps.length}: ${who} along ${directionLabel(s.direction)}`
     + ` (${s.primitives.map((p) => p.type).join(', ')}, ${s.tool})${left}`;
 }
 
