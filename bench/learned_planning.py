@@ -106,23 +106,26 @@ def _segmenter(model):
 
 
 def _verdict(assembly, relations, *, fallback: bool, seed: int, interference: float) -> dict:
-    from glare import plan, validate
+    from glare import run
 
     t0 = time.perf_counter()
     try:
-        result = plan(assembly, relations, fallback=fallback, seed=seed, interference=interference)
+        # A partial plan fails whatever the validator says: not validated, to save time.
+        result = run(assembly, relations=relations, strict=not fallback, seed=seed, interference=interference,
+                     validate_partial=False)
     except Exception as exc:  # noqa: BLE001 - a planner crash is a failed case, recorded with its reason
         return {"success": False, "removed": 0, "valid": None, "reason": f"{type(exc).__name__}: {exc}",
                 "plan_s": time.perf_counter() - t0}
-    t1 = time.perf_counter()
-    if not result.success:  # a partial plan fails whatever the validator says; not checked, to save time
-        stuck = result.unremoved[0]
-        return {"success": False, "removed": len(result.steps), "valid": None, "plan_s": t1 - t0, "validate_s": 0.0,
-                "reason": f"{len(result.unremoved)} stuck, e.g. {stuck.part}: {stuck.reason}"[:240]}
-    report = validate(assembly, result)
+    plan, times = result.plan, result.timings
+    removed = sum(len(s.parts) for s in plan.steps)
+    if not plan.success:
+        stuck = plan.unremoved[0]
+        return {"success": False, "removed": removed, "valid": None, "plan_s": times["plan_s"], "validate_s": 0.0,
+                "reason": f"{len(plan.unremoved)} stuck, e.g. {stuck.part}: {stuck.reason}"[:240]}
+    report = result.validation
     reason = "" if report.valid else "validator: " + "; ".join(str(f) for f in list(report.failures)[:1])
-    return {"success": bool(report.valid), "removed": len(result.steps), "valid": bool(report.valid),
-            "reason": reason[:240], "plan_s": t1 - t0, "validate_s": time.perf_counter() - t1}
+    return {"success": bool(report.valid), "removed": removed, "valid": bool(report.valid),
+            "reason": reason[:240], "plan_s": times["plan_s"], "validate_s": times.get("validate_s", 0.0)}
 
 
 def run_case(job: dict) -> dict:
