@@ -10,17 +10,12 @@ import json
 import time
 from pathlib import Path
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from . import command, console
+from .progress import progress_bar
 
 __all__: list[str] = []
-
-
-def _progress() -> Progress:
-    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                    TextColumn("{task.fields[info]}"), console=console, transient=False)
 
 
 @command
@@ -50,12 +45,7 @@ def _cmd_dataset(args) -> int:
     from ..learning.dataset import build_dataset
     from ..learning.sampling import SampleConfig
 
-    with _progress() as bar:
-        task = bar.add_task("sampling pairs", total=None, info="")
-
-        def report(done, total, name):
-            bar.update(task, completed=done, total=total, info=name)
-
+    with progress_bar("sampling pairs") as report:
         info = build_dataset(args.source, args.output, config=SampleConfig(n_points=args.points), seed=args.seed,
                              augment=not args.no_augment, neighbours=not args.no_neighbours,
                              max_pairs=args.max_pairs, progress=report)
@@ -123,17 +113,15 @@ def _cmd_train(args) -> int:
     else:
         seg = RelationSegmenter(**params)
     console.print(f"{seg!r}: {len(train)} training samples, {len(val)} validation samples")
-    with _progress() as bar:
-        task = bar.add_task("training", total=None, info="")
+    with progress_bar("train") as progress:
 
         def on_step(epoch, step, steps, loss):
-            bar.update(task, completed=step + 1, total=steps, description=f"epoch {epoch + 1}/{seg.epochs}",
-                       info=f"loss {loss:.3f}")
+            progress(step + 1, steps, f"epoch {epoch + 1}/{seg.epochs} loss {loss:.3f}")
 
         def on_epoch(model, record):
             model.save(args.output)
             val_text = f" val mIoU {record['val_miou']:.3f} acc {record['val_acc']:.3f}" if "val_miou" in record else ""
-            bar.console.print(f"epoch {record['epoch']}: loss {record['loss']:.3f} step {record['step_s']:.3f}s{val_text}")
+            console.print(f"epoch {record['epoch']}: loss {record['loss']:.3f} step {record['step_s']:.3f}s{val_text}")
 
         seg.fit(train, validation=val, warm_start=resume, on_step=on_step, on_epoch=on_epoch)
     console.print(f"saved {args.output} (epoch {seg.epoch_}, best val mIoU {seg.best_score_:.3f})")
@@ -245,10 +233,8 @@ def _cmd_calibrate(args) -> int:
     names = (PairDataset(args.data, args.split).assemblies if args.data is not None
              else [f.name for f in corpus_folders(args.corpus)])
     best = RelationSegmenter.load(args.model, best=True)
-    with _progress() as bar:
-        task = bar.add_task("calibrating", total=len(names), info="")
-        record = calibrate_thresholds(best, args.corpus, names, target_precision=args.precision,
-                                      progress=lambda done, total, name: bar.update(task, completed=done, info=name))
+    with progress_bar("calibrating") as progress:
+        record = calibrate_thresholds(best, args.corpus, names, target_precision=args.precision, progress=progress)
     seg.thresholds_ = record["thresholds"]
     out = seg.save(args.output or args.model, resumable=seg.optimizer_state_ is not None)
     table = Table(title=f"thresholds on {len(names)} assemblies, target precision {args.precision:.2f}")
