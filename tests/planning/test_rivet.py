@@ -5,7 +5,7 @@ read back, gave a direction exactly across the rivet's axis along which the plan
 found the rivet free: the pair is a tessellation contact (same facets on shank and hole),
 judged with both parts inset by their chord error, and the silhouette of the inset shank
 crosses the hole wall only at the edges of its facets, where coal missed it. The exact
-booleans of glare.verify saw 50 mm³ of overlap after 1.4 mm. Samples set deeper than both
+booleans of glare.verify saw 50 mm³ of overlap after 1.4 mm. Vertices set deeper than both
 chord errors now witness the collision.
 """
 

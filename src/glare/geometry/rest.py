@@ -51,10 +51,8 @@ class Body:
     boundary_edges: np.ndarray   # (b, 2) edges with one face (open meshes)
     offsets: np.ndarray          # (n, 3) vertex motion per unit of inset (sampling.inset_offsets)
     chord: float = 0.0           # tessellation allowance: chord error, capped by the tolerance class
-    sampling: tuple[int, int] = (0, 0)  # (area samples, seed) that made `samples`
     _scene: object = field(default=None, repr=False)
     _tessellation: tuple | None = field(default=None, repr=False)
-    _deep: dict = field(default_factory=dict, repr=False)
 
     @property
     def scene(self):
@@ -66,13 +64,6 @@ class Body:
     def inset(self, depth: float) -> np.ndarray:
         """(n, 3) vertices with every face plane moved `depth` (units) into the part."""
         return self.mesh.vertices + depth * self.offsets
-
-    def samples_at(self, depth: float) -> np.ndarray:
-        """(s, 3) the same surface samples as :attr:`samples`, set `depth` (units) inside (kept)."""
-        if depth not in self._deep:
-            n, seed = self.sampling
-            self._deep[depth] = inset_samples(self.mesh, n, depth, seed, self.offsets)
-        return self._deep[depth]
 
     def chord_inset(self, shrink: float) -> tuple[np.ndarray, coal.BVHModelOBBRSS]:
         """The part inset by its chord error on top of `shrink`, and its BVH (built once)."""
@@ -98,7 +89,7 @@ def build_body(part: Part, shrink: float, n_samples: int, seed: int, chord_cap: 
                 mesh.vertices.min(axis=0), mesh.vertices.max(axis=0), samples, mesh,
                 shrunk, np.asarray(mesh.face_normals), np.asarray(mesh.face_adjacency),
                 np.asarray(mesh.face_adjacency_edges), unique[counts == 1], offsets,
-                chord=min(chord_error(mesh), chord_cap), sampling=(n_samples, seed))
+                chord=min(chord_error(mesh), chord_cap))
 
 
 def bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:

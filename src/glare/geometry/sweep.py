@@ -122,6 +122,7 @@ class CollisionWorld:
         #: shrunk for that pair: interfering pairs and tessellation contacts
         self.allowance: dict[frozenset, dict[str, tuple[np.ndarray, coal.BVHModelOBBRSS]]]
         self._swept_cache: dict[tuple, coal.BVHModelOBBRSS | None] = {}
+        self._witnesses_of: dict[str, np.ndarray] = {}
         self._solids: dict[str, manifold3d.Manifold | None] = {}
         self.interfering, self.allowance = interfering_pairs(self.bodies, self.shrink, self.contact, self.scale)
         #: pairs in contact at rest within their tessellation error (fits), judged with both
@@ -262,13 +263,12 @@ class CollisionWorld:
             if part not in entry:
                 moving = self._swept(part, d)
             elif pair in self.tessellation_contacts:
-                # Samples deeper than the two chord errors cannot lie in a tessellation overlap,
-                # so one that enters the other part is a collision. Coal alone can miss one: a
+                # Vertices set deeper than the two chord errors cannot lie in a tessellation
+                # overlap, so one that enters the other part is a collision. Coal alone can miss one: a
                 # silhouette sweeping exactly along a facet of a hole of the same facets (a
                 # rivet pushed sideways in its hole) crosses the wall at a facet's edge.
-                depth = 2.0 * self.shrink + self.bodies[part].chord + self.bodies[other].chord
-                if (self._rays_enter(part, other, d, end, origins=self.bodies[part].samples_at(depth))
-                        or self._rays_enter(other, part, -d, end, origins=self.bodies[other].samples_at(depth))):
+                if (self._rays_enter(part, other, d, end, origins=self._witnesses(part))
+                        or self._rays_enter(other, part, -d, end, origins=self._witnesses(other))):
                     return True
                 moving = self._swept(part, d, entry[part][0], tag="chord")
             else:
@@ -295,6 +295,15 @@ class CollisionWorld:
         samples = self.bodies[other].samples
         probes = samples[np.linspace(0, len(samples) - 1, _PROBES).astype(np.int64)]
         return self._rays_enter(other, part, -d, end, origins=probes, count=True) > _PROBES // 2
+
+    def _witnesses(self, name: str) -> np.ndarray:
+        """(n, 3) the vertices of part `name` set deeper than its chord error plus the largest
+        of its tessellation partners': outside every overlap of facets it can have (built once)."""
+        if name not in self._witnesses_of:
+            partners = [self.bodies[b].chord for p in self.tessellation_contacts if name in p for b in p if b != name]
+            body = self.bodies[name]
+            self._witnesses_of[name] = body.inset(2.0 * self.shrink + body.chord + max(partners, default=0.0))
+        return self._witnesses_of[name]
 
     def _rays_enter(self, part: str, other: str, d: np.ndarray, end: float, origins=None, count: bool = False):
         """Whether a sample of `part` moved along `d` by up to `end` enters `other` (with
