@@ -20,7 +20,7 @@ import networkx as nx
 import numpy as np
 
 from ..geometry.sweep import CollisionWorld
-from .space import fibonacci_sphere
+from .space import WORLD_AXES, fibonacci_sphere
 
 __all__ = ["blocking_groups", "group_directions", "free_group_direction"]
 
@@ -51,10 +51,8 @@ def blocking_groups(blocked_by: dict[str, set[str]], state: set[str]) -> list[tu
 def group_directions(up: np.ndarray | None, n: int = 96) -> np.ndarray:
     """(k, 3) unit directions to try for a group: `up` first, the six axes, then a lattice of
     `n`, each block ordered by closeness to `up`."""
-    lattice = fibonacci_sphere(n)
-    axes = np.vstack([np.eye(3), -np.eye(3)])
     lift = np.zeros(3) if up is None else np.asarray(up, dtype=np.float64)
-    blocks = [b[np.argsort(-(b @ lift), kind="stable")] for b in (axes, lattice)]
+    blocks = [b[np.argsort(-(b @ lift), kind="stable")] for b in (WORLD_AXES, fibonacci_sphere(n))]
     return np.vstack(([lift] if up is not None else []) + blocks)
 
 
