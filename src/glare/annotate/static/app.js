@@ -848,8 +848,10 @@ function goToStep(k, perStepMs = 450) {
   const t0 = performance.now();
   return new Promise((resolve) => {
     const tick = (now) => {
-      const u = Math.min((now - t0) / duration, 1);
-      app.step.pos = from + (k - from) * u;
+      // A frame's timestamp may precede t0 (it is the frame's start), so clamp below too;
+      // the last frame lands exactly on k, not on a float just short of it.
+      const u = Math.min(Math.max((now - t0) / duration, 0), 1);
+      app.step.pos = u < 1 ? from + (k - from) * u : k;
       placeParts();
       if (u < 1) { app.step.anim = { frame: requestAnimationFrame(tick) }; return; }
       app.step.anim = null;
