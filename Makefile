@@ -12,7 +12,7 @@ $(BIN)/python:
 	$(BIN)/python -m pip install -q --upgrade pip
 
 $(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/pip install -q -e '.[test,learn,cluster,dev]'
+	$(BIN)/pip install -q -e '.[test,learn,cluster,dev,sim]'
 	@touch $(STAMP)
 
 install: $(STAMP)
