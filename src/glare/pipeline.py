@@ -1,4 +1,4 @@
-"""The whole pipeline in one call: load -> relations -> plan -> optimise -> verify -> report.
+"""The whole pipeline in one call: load -> relations -> plan -> stabilise -> optimise -> verify -> report.
 
 :func:`run` is what ``glare plan``, ``glare bench``, the annotator's re-plan and the bench
 scripts call; each stage is the public function of its package, imported when it runs, so
@@ -12,7 +12,9 @@ Examples
 >>> result.success, [s.part for s in result.final.steps]
 (True, ['top', 'middle', 'bottom'])
 >>> sorted(result.timings)
-['load_s', 'optimize_s', 'plan_s', 'relations_s', 'validate_s']
+['load_s', 'optimize_s', 'plan_s', 'relations_s', 'stability_s', 'validate_s']
+>>> [s.support for s in result.final.steps], result.final.holds
+(['supported', 'supported', 'fixture'], [])
 """
 
 from __future__ import annotations
@@ -63,7 +65,13 @@ class Result:
         What the planner was given (None: the planner chose its own).
     plan : Plan
         The planner's plan, in its order. When :func:`run` computed the relations, its
-        ``timings.relations_s`` is theirs and ``timings.total_s`` includes it.
+        ``timings.relations_s`` is theirs and ``timings.total_s`` includes it. With `up`,
+        its assembly order is checked for stability as it stands (``Step.support``,
+        ``Step.hold``), the baseline of :attr:`stabilized`.
+    stabilized : Plan or None
+        The plan reordered within its precedences so that every assembly state is held
+        where an order allows it (:func:`glare.planning.stability.stable_order`); None
+        without `up`, or when the planner's order already was the one chosen.
     optimized : Plan or None
         The plan reordered by :func:`glare.optimize`; None when not optimised (not asked,
         or no step to order).
@@ -73,7 +81,7 @@ class Result:
         ``index.html`` of the plan report, when one was written.
     timings : dict of str to float
         Wall seconds per stage that ran: ``load_s`` (when `run` loaded the assembly),
-        ``relations_s``, ``plan_s``, ``optimize_s``, ``validate_s``, ``report_s``.
+        ``relations_s``, ``plan_s``, ``stability_s``, ``optimize_s``, ``validate_s``, ``report_s``.
     warnings : tuple of str
         The reader's and planner's warnings (the plan's).
     """
@@ -81,6 +89,7 @@ class Result:
     assembly: Assembly
     relations: RelationalModel | None
     plan: Plan
+    stabilized: Plan | None = None
     optimized: Plan | None = None
     validation: Any = None
     report_index: Path | None = None
@@ -89,8 +98,10 @@ class Result:
 
     @property
     def final(self) -> Plan:
-        """The optimised plan when there is one, else the planner's."""
-        return self.plan if self.optimized is None else self.optimized
+        """The optimised plan when there is one, else the stabilised one, else the planner's."""
+        if self.optimized is not None:
+            return self.optimized
+        return self.plan if self.stabilized is None else self.stabilized
 
     @property
     def valid(self) -> bool | None:
@@ -132,6 +143,8 @@ def run(
     exclude: Sequence[str] = (),
     strict: bool = False,
     groups: bool = False,
+    up: Sequence[float] | None = (0.0, 0.0, 1.0),
+    fixture: str | None = None,
     interference: float = 0.0,
     n_directions: int = _N_DIRECTIONS,
     seed: int = 0,
@@ -166,6 +179,12 @@ def run(
         Only the directions the relations allow: glare.plan with ``fallback=False``.
     groups : bool
         Let parts that block each other leave as one rigid unit (glare.plan's `groups`).
+    up : (3,) float or None
+        Against gravity, world frame: glare.plan prefers lifting along it, and the assembly
+        order is checked and made stable under gravity (:mod:`glare.planning.stability`).
+        None: no gravity, no stability check.
+    fixture : str or None
+        The part the cell clamps in the stability check; None for the first part placed.
     interference : float
         Overlap depth (assembly units) glare's planner ignores.
     n_directions : int
@@ -237,7 +256,7 @@ def run(
             report_progress(done, total, f"removed {part}")
 
         planned = planner_fn(assembly, model, tolerances=tolerances, interference=interference, seed=seed,
-                             n_directions=n_directions, fallback=not strict, groups=groups,
+                             n_directions=n_directions, fallback=not strict, groups=groups, up=up,
                              progress=on_removal if progress else None)
     else:
         planned = planner(assembly, model, seed=seed)
@@ -246,15 +265,33 @@ def run(
         planned = replace(planned, timings=replace(planned.timings, relations_s=timings["relations_s"],
                                                    total_s=planned.timings.total_s + timings["relations_s"]))
 
+    checker = stabilized = None
+    if up is not None:
+        from .model.relation import RelationalModel
+        from .planning.stability import StabilityChecker, check_order, stable_order
+
+        report_progress(0, None, "checking stability")
+        t0 = time.perf_counter()
+        checker = StabilityChecker(assembly, model if model is not None else RelationalModel(), up=up,
+                                   interfering=planned.interfering, tolerances=tolerances, interference=interference)
+        stable = stable_order(planned, checker, fixture)
+        planned = check_order(planned, checker, fixture)
+        if [s.part for s in stable.steps] != [s.part for s in planned.steps]:
+            stabilized = stable
+        timings["stability_s"] = time.perf_counter() - t0
+    ordered = planned if stabilized is None else stabilized
+
     optimized = None
-    if optimize and planned.steps:
+    if optimize and ordered.steps:
         from .optimization import optimize as optimize_fn
 
         report_progress(0, None, "optimizing")
         t0 = time.perf_counter()
-        optimized = optimize_fn(planned, assembly, robot=robot, method=method)
+        optimized = optimize_fn(ordered, assembly, robot=robot, method=method)
+        if checker is not None:
+            optimized = check_order(optimized, checker, fixture)
         timings["optimize_s"] = time.perf_counter() - t0
-    final = planned if optimized is None else optimized
+    final = ordered if optimized is None else optimized
 
     validation = None
     if validate and (validate_partial or final.success):
@@ -275,7 +312,7 @@ def run(
         index = write_plan_report(assembly, final, report, model)
         timings["report_s"] = time.perf_counter() - t0
 
-    return Result(assembly, model, planned, optimized, validation, index, timings,
+    return Result(assembly, model, planned, stabilized, optimized, validation, index, timings,
                   tuple(getattr(planned, "warnings", assembly.warnings)))
 
 

@@ -177,6 +177,12 @@ class Tolerances:
     fit_clearance: float = 0.5
     #: A resting contact closer than this is touching, not colliding; coal reports touch as collision.
     contact: float = 1e-3
+    #: Gravity stability (:mod:`glare.planning.stability`): a face holds a part up when its
+    #: normal lies within this angle of vertical; friction μ ≈ 0.6 holds on slopes up to ~31°.
+    support_angle_deg: float = 30.0
+    #: ... and the centre of mass must lie this share of the part's diagonal inside its
+    #: support polygon: a centre on the polygon's edge is balanced, not held.
+    support_margin: float = 0.01
     #: Numerical zero for geometric predicates on unit vectors and LP slacks.
     zero: float = 1e-9
     #: Slack ε on the half-space constraint d·n ≥ −ε of congruent contacts; admits sliding.
@@ -215,7 +221,8 @@ class Tolerances:
     def __post_init__(self) -> None:
         object.__setattr__(self, "iso_class", _as_class(self.iso_class))
         object.__setattr__(self, "clearance_series", _as_series(self.clearance_series))
-        for name in ("angle_deg", "fit_clearance", "contact", "zero", "halfspace_eps", "canonical_deviation"):
+        for name in ("angle_deg", "fit_clearance", "contact", "zero", "halfspace_eps", "canonical_deviation",
+                     "support_angle_deg", "support_margin"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
                 raise InputError(f"tolerance {name} must be finite and >= 0, got {value}")

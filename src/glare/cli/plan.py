@@ -17,7 +17,7 @@ if TYPE_CHECKING:
 
     from ..model.plan import Plan
 
-__all__ = ["steps_table", "unremoved_table", "print_warnings"]
+__all__ = ["steps_table", "held_label", "stability_line", "unremoved_table", "print_warnings"]
 
 
 def _primitives(step) -> str:
@@ -43,17 +43,43 @@ def steps_table(plan: Plan) -> Table:
     removed = sum(len(s.parts) for s in plan.steps)
     table = Table(title=f"{plan.assembly_name}: {removed} of {len(plan.parts)} parts removed "
                         f"({'success' if plan.success else 'incomplete'})", title_justify="left")
-    for name, justify in (("#", "right"), ("level", "right"), ("part", "left"), ("sdof", "left"),
-                          ("direction", "left"), ("distance", "right"), ("tool", "left"), ("primitives", "left")):
+    columns = [("#", "right"), ("level", "right"), ("part", "left"), ("sdof", "left"), ("direction", "left"),
+               ("distance", "right"), ("tool", "left"), ("primitives", "left")]
+    if plan.up is not None:
+        columns.append(("held by", "left"))
+    for name, justify in columns:
         table.add_column(name, justify=justify, no_wrap=name in ("part", "direction"))
     for s in plan.steps:
         moving = s.part if not s.is_group else " + ".join(s.parts) + " (one unit)"
-        table.add_row(str(s.index), str(s.level), moving, s.sdof.value, direction_label(s.direction),
-                      f"{s.distance:.4g}", s.tool, _primitives(s))
+        row = [str(s.index), str(s.level), moving, s.sdof.value, direction_label(s.direction),
+               f"{s.distance:.4g}", s.tool, _primitives(s)]
+        if plan.up is not None:
+            row.append(held_label(s))
+        table.add_row(*row)
     t = plan.timings
     table.caption = (f"{plan.units}; time {t.total_s:.2f} s (relations {t.relations_s:.2f}, rays {t.raycast_s:.2f}, "
                      f"directions {t.directions_s:.2f}, collision {t.collision_s:.2f}, symbolic {t.symbolic_s:.2f})")
     return table
+
+
+def held_label(step) -> str:
+    """How a step's parts are held once placed in the assembly, and what a hand must hold."""
+    by = ", ".join(step.held_by)
+    how = {"fixture": "fixture", "unheld": "[red]nothing[/]", "fastened": f"fastened to {by}",
+           "supported": f"on {by}", "captured": f"captured by {by}"}.get(step.support, step.support)
+    return how + (f" [yellow](hold {', '.join(step.hold)})[/]" if step.hold else "")
+
+
+def stability_line(plan: Plan) -> str | None:
+    """One line on the assembly order under gravity; None when it was not checked."""
+    if plan.up is None:
+        return None
+    up = ", ".join(f"{x:g}" for x in plan.up)
+    held = sorted({p for s in plan.steps for p in s.hold})
+    if not held:
+        return f"assembly order: every state stable under gravity (up {up}, fixture {plan.fixture})"
+    return (f"[yellow]assembly order: {len(plan.holds)} of {len(plan.steps)} steps need a hand to hold "
+            f"{', '.join(held)}[/] (up {up}, fixture {plan.fixture}; nothing else holds them)")
 
 
 def unremoved_table(plan: Plan) -> Table:
@@ -87,6 +113,23 @@ def _tolerances(cls: str | None):
     return TOLERANCES if cls is None else TOLERANCES.with_class(cls)
 
 
+def _up(text: str):
+    """``--up``: ``X,Y,Z`` or ``none``."""
+    import argparse
+
+    import numpy as np
+
+    if text.strip().lower() == "none":
+        return None
+    try:
+        up = np.array([float(x) for x in text.split(",")])
+    except ValueError:
+        up = np.zeros(0)
+    if up.shape != (3,) or not np.isfinite(up).all() or np.linalg.norm(up) == 0:
+        raise argparse.ArgumentTypeError(f"--up takes three numbers X,Y,Z (not all zero) or 'none', got {text!r}")
+    return tuple(up / np.linalg.norm(up))
+
+
 @command
 def _add_plan(sub) -> None:
     p = sub.add_parser(
@@ -111,6 +154,11 @@ def _add_plan(sub) -> None:
                         "group steps; the warnings name groups that never come apart)")
     p.add_argument("--exclude", action="append", default=[], metavar="NAME",
                    help="leave part NAME out of the plan (a design variant, a broken part); repeatable")
+    p.add_argument("--up", type=_up, default=(0.0, 0.0, 1.0), metavar="X,Y,Z",
+                   help="against gravity, world frame (default 0,0,1): lifting is preferred along it and the "
+                        "assembly order is made stable under gravity; 'none' for neither")
+    p.add_argument("--fixture", metavar="NAME",
+                   help="the part the cell clamps (default: the heaviest part the assembly may start with)")
     from .optimize import add_robot_arguments
 
     p.add_argument("--optimize", action="store_true",
@@ -134,7 +182,7 @@ def _cmd_plan(args) -> int:
     with progress_bar("plan") as progress:
         result = run(args.path, relations=args.relations or "extract", tolerances=_tolerances(args.tolerance),
                      exclude=args.exclude, strict=args.strict, groups=args.groups, interference=args.interference,
-                     seed=args.seed,
+                     seed=args.seed, up=args.up, fixture=args.fixture,
                      n_directions=args.directions, optimize=args.optimize, robot=robot, method=args.method,
                      validate=False, report=args.report, progress=progress)
     if result.optimized is not None:
@@ -156,6 +204,9 @@ def _cmd_plan(args) -> int:
         more = f" and {len(plan.interfering) - 8} more" if len(plan.interfering) > 8 else ""
         console.print(f"[yellow]{len(plan.interfering)} pairs overlap at rest[/] (judged by new penetration only): "
                       f"{pairs}{more}", highlight=False)
+    line = stability_line(plan)
+    if line is not None:
+        console.print(line, highlight=False)
     console.print(f"wrote {output}", highlight=False)
     return 0 if plan.success else 3
 

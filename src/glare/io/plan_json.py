@@ -1,8 +1,10 @@
 """The ``glare.plan/2`` file (format in DESIGN.md): read and write with validation.
 
 Version 2 adds, per step, ``parts`` (every part the step moves: one, or a group that leaves
-as one unit) and ``subplan`` (how a group comes apart once out). ``glare.plan/1`` files
-(one part per step) are still read.
+as one unit) and ``subplan`` (how a group comes apart once out); and, when the assembly
+order was checked for gravity stability, per step ``support``, ``held_by`` and ``hold``, and
+for the plan ``stability: {up, fixture, holds}`` (the indices of the steps needing a hold).
+``glare.plan/1`` files (one part per step) are still read.
 """
 
 from __future__ import annotations
@@ -58,6 +60,7 @@ def plan_to_dict(plan: Plan) -> dict:
                 "position": None if s.position is None else [_r(x, 6) for x in s.position],
                 "parts": list(s.parts),
                 **({"subplan": plan_to_dict(s.subplan)} if s.subplan is not None else {}),
+                **({"support": s.support, "held_by": list(s.held_by), "hold": list(s.hold)} if s.support else {}),
             }
             for s in plan.steps
         ],
@@ -74,6 +77,8 @@ def plan_to_dict(plan: Plan) -> dict:
         "cost": asdict(plan.cost),
         "timings": {k: _r(v, 6) for k, v in asdict(plan.timings).items()},
         "seed": plan.seed,
+        **({"stability": {"up": [_r(x) for x in plan.up], "fixture": plan.fixture,
+                          "holds": [s.index for s in plan.holds]}} if plan.up is not None else {}),
     }
 
 
@@ -105,6 +110,8 @@ def plan_from_dict(data, assembly: Assembly | None = None) -> Plan:
                     position=s.get("position"),
                     parts=tuple(str(p) for p in s.get("parts", [])),
                     subplan=plan_from_dict(s["subplan"], assembly) if s.get("subplan") is not None else None,
+                    support=str(s.get("support", "")), held_by=tuple(str(p) for p in s.get("held_by", [])),
+                    hold=tuple(str(p) for p in s.get("hold", [])),
                 ))
             except (KeyError, TypeError, ValueError) as exc:
                 raise PlanFileError(f"step {i}: malformed ({exc})") from None
@@ -124,6 +131,8 @@ def plan_from_dict(data, assembly: Assembly | None = None) -> Plan:
                                             str(o.get("smaller", o["parts"][0])))
                                 for o in data.get("deep_overlaps", [])),
             warnings=tuple(str(w) for w in data.get("warnings", [])),
+            up=data["stability"]["up"] if data.get("stability") else None,
+            fixture=data["stability"].get("fixture") if data.get("stability") else None,
         )
     except PlanFileError:
         raise

@@ -104,6 +104,17 @@ class Step:
     subplan : Plan or None
         For a group move: how the group comes apart on its own, once out; None when it does
         not (it stays one unit) or for a single part.
+    support : str
+        How the step's parts are held under gravity once placed, in the plan's assembly
+        order (:mod:`glare.planning.stability`): ``fixture``, ``fastened``, ``supported``,
+        ``captured`` or ``unheld``; empty when not checked.
+    held_by : tuple of str
+        The parts placed before that hold them (fastening partners, support contacts, the
+        parts that capture them). Any order that places these first keeps them held.
+    hold : tuple of str
+        Parts a hand (a second gripper, a fixture) must hold once this step is placed in the
+        assembly: this step's parts when unheld, and earlier ones still waiting for what
+        holds them. Empty when the state is stable.
     """
 
     index: int
@@ -120,9 +131,14 @@ class Step:
     position: tuple[float, float, float] | None = None
     parts: tuple[str, ...] = ()
     subplan: Plan | None = None
+    support: str = ""
+    held_by: tuple[str, ...] = ()
+    hold: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "parts", (self.part,) + tuple(p for p in self.parts if p != self.part))
+        object.__setattr__(self, "held_by", tuple(self.held_by))
+        object.__setattr__(self, "hold", tuple(self.hold))
         object.__setattr__(self, "sdof", SDof(self.sdof))
         object.__setattr__(self, "after", tuple(self.after))
         if self.position is not None:
@@ -206,6 +222,11 @@ class Plan:
     warnings : tuple of str
         What the reader and the planner found worth telling (exporter quirks, unit
         conversion, deep overlaps), one line each.
+    up : (3,) float tuple or None
+        Against gravity, when the assembly order was checked for stability (each step's
+        ``support``, ``held_by`` and ``hold``); None when it was not.
+    fixture : str or None
+        The part the cell clamps in that check.
     """
 
     assembly_name: str
@@ -221,8 +242,12 @@ class Plan:
     seed: int = 0
     deep_overlaps: tuple[RestOverlap, ...] = ()
     warnings: tuple[str, ...] = ()
+    up: tuple[float, float, float] | None = None
+    fixture: str | None = None
 
     def __post_init__(self) -> None:
+        if self.up is not None:
+            object.__setattr__(self, "up", tuple(float(x) for x in np.asarray(self.up).reshape(3)))
         object.__setattr__(self, "deep_overlaps", tuple(self.deep_overlaps))
         object.__setattr__(self, "warnings", tuple(str(w) for w in self.warnings))
         object.__setattr__(self, "parts", tuple(self.parts))
@@ -234,6 +259,11 @@ class Plan:
     def assembly_order(self) -> list[str]:
         """Reverse of the disassembly order; parts never removed come first (they stay as the base)."""
         return [u.part for u in self.unremoved] + [p for s in reversed(self.steps) for p in s.parts]
+
+    @property
+    def holds(self) -> list[Step]:
+        """Steps whose assembly state needs a hand to hold some part (see ``Step.hold``)."""
+        return [s for s in self.steps if s.hold]
 
     def step(self, part: str) -> Step:
         """The step that removes `part` (alone or in a group)."""

@@ -11,6 +11,12 @@ Two sources, in this order:
    where the level started, and removing more parts first only frees space (translation
    only, no stability), so those steps may be permuted; everything else keeps its order.
 
+Both rules add gravity stability (:mod:`glare.planning.stability`): a step's parts leave
+before the parts that held them up in the assembly (``Step.held_by``), so every order kept
+places what holds a part before the part; and a step nothing holds (``support`` is
+``unheld``) leaves before every step after it, so in the assembly it is placed no earlier
+and held by hand no longer. Each state stays as stable as in the checked order.
+
 The `after` records are used only if the plan's own order satisfies them. A plan whose
 order breaks one of its own `after` records is inconsistent, and then the conservative
 level rule (2) applies, with a logged warning. Under rule 2 a plan whose steps all share
@@ -85,7 +91,18 @@ def precedence_matrix(steps: Sequence[Step], interfering: Sequence[tuple[str, st
     """
     n = len(steps)
     index = {name: i for i, s in enumerate(steps) for name in s.parts}
-    before = np.zeros((n, n), dtype=bool)
+    held = np.zeros((n, n), dtype=bool)
+    for a, step in enumerate(steps):
+        for name in step.held_by:
+            b = index.get(name)
+            if b is not None and b != a:
+                held[a, b] = True
+        if step.support == "unheld":
+            held[a, a + 1:] = True
+    if np.tril(held).any():
+        log.warning("the plan's order places parts before what holds them up (held_by); those records are ignored")
+        held[:] = False
+    before = held.copy()
     if any(s.after for s in steps):
         for b, step in enumerate(steps):
             for name in step.after:
@@ -107,7 +124,7 @@ def precedence_matrix(steps: Sequence[Step], interfering: Sequence[tuple[str, st
         )
     group = np.array([(s.subgraph, s.level) for s in steps], dtype=np.int64).reshape(n, 2)
     same = (group[:, None, :] == group[None, :, :]).all(axis=2)
-    before = np.triu(~same, k=1)
+    before = np.triu(~same, k=1) | held
     return transitive_closure(before), LEVELS
 
 

@@ -21,7 +21,7 @@ from .render import (
 
 __all__ = [
     "short_names", "exploded_offsets", "render_assembled", "render_exploded", "render_step",
-    "render_unremoved", "animation_frames", "write_gif", "save_png", "step_caption",
+    "render_hold", "render_unremoved", "animation_frames", "write_gif", "save_png", "step_caption",
 ]
 
 
@@ -152,6 +152,24 @@ def render_step(assembly: Assembly, plan: Plan, k: int, *, camera: Camera | None
     vector = camera.direction_2d(step.direction) * 0.3 * assembly.diagonal
     image = draw_arrow(image, center_xy[0], vector, label=direction_label(step.direction))
     return _title(image, step_caption(step, len(plan.steps)))
+
+
+def render_hold(assembly: Assembly, plan: Plan, step: Step, *, width: int = 800, height: int = 600) -> np.ndarray:
+    """(h, w, 3) uint8: the assembly state once `step` is placed, the parts a hand must hold
+    in the highlight colour, an arrow down on each (gravity) and the parts not yet placed hidden."""
+    order = plan.assembly_order
+    placed = order[: max(order.index(p) for p in step.parts) + 1]
+    later = [n for n in assembly.names if n not in set(placed)]
+    camera = fit_camera(assembly.subset(placed).bounds, width, height)
+    pair = _render_with_frame(assembly, camera, hidden=later, colors={name: HIGHLIGHT for name in step.hold})
+    image = _labelled(assembly, pair, 2)
+    down = -np.asarray(plan.up if plan.up is not None else (0.0, 0.0, 1.0))
+    for name in step.hold:
+        xy, _ = camera.project(assembly.part(name).mesh.centroid[None])
+        image = draw_arrow(image, xy[0], camera.direction_2d(down) * 0.15 * assembly.diagonal, label="g")
+    k = len(placed) - len(plan.unremoved)
+    return _title(image, f"assembly step {k}/{len(plan.steps)}: {' + '.join(step.parts)} placed; "
+                         f"hold {', '.join(step.hold)} (red): nothing holds it yet")
 
 
 def render_unremoved(assembly: Assembly, plan: Plan, *, width: int = 800, height: int = 600) -> np.ndarray:

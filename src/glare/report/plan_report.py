@@ -17,7 +17,8 @@ from ..model.assembly import Assembly
 from ..model.plan import Plan, direction_label
 from ..model.relation import RelationalModel
 from .pictures import (
-    animation_frames, render_assembled, render_exploded, render_step, render_unremoved, save_png, step_caption,
+    animation_frames, render_assembled, render_exploded, render_hold, render_step, render_unremoved, save_png,
+    step_caption,
     write_gif,
 )
 from .render import fit_camera
@@ -114,10 +115,14 @@ def plan_html(assembly: Assembly, plan: Plan, images: dict[str, bytes], relation
           f"{t.raycast_s:.2f}", f"{t.directions_s:.2f}", f"{t.collision_s:.2f}", f"{t.symbolic_s:.2f}")],
         numeric=range(0, 13),
     )
+    checked = plan.up is not None
     steps = _table(
-        ["#", "part", "level", "sdof", "direction", "distance", "tool", "primitives", "after"],
+        ["#", "part", "level", "sdof", "direction", "distance", "tool", "primitives", "after"]
+        + (["held once placed", "hold"] if checked else []),
         [(s.index + 1, s.part if not s.is_group else " + ".join(s.parts) + " (one unit)", s.level, s.sdof.value,
           direction_label(s.direction), f"{s.distance:.1f}", s.tool, primitives_text(s), ", ".join(s.after) or "-")
+         + ((s.support + (f" by {', '.join(s.held_by)}" if s.held_by else ""), ", ".join(s.hold) or "-")
+            if checked else ())
          for s in plan.steps],
         numeric=(0, 2, 5),
     )
@@ -135,6 +140,15 @@ def plan_html(assembly: Assembly, plan: Plan, images: dict[str, bytes], relation
         interfering = ("<p>Pairs that already interpenetrate at the assembled pose (inserted or modelled threads): "
                        + html.escape(", ".join(f"{a}–{b}" for a, b in plan.interfering)) + "</p>")
     order = html.escape(" → ".join(plan.assembly_order))
+    stability = ""
+    if checked:
+        held = sorted({p for s in plan.steps for p in s.hold})
+        up = ", ".join(f"{x:g}" for x in plan.up)
+        stability = (f'<p class="ok">Every state of the assembly order is stable under gravity (up {up}, fixture '
+                     f"{html.escape(str(plan.fixture))}).</p>" if not held else
+                     f'<p class="bad">{len(plan.holds)} of {len(plan.steps)} assembly states need a hand to hold '
+                     f"{html.escape(', '.join(held))}: nothing else holds them (up {up}, fixture "
+                     f"{html.escape(str(plan.fixture))}).</p>")
     return f"""<!doctype html><html><head><meta charset="utf-8">
 <title>GLARE plan: {html.escape(plan.assembly_name or assembly.name)}</title><style>{_CSS}</style></head><body>
 <h1>{html.escape(plan.assembly_name or assembly.name)}</h1>
@@ -142,7 +156,7 @@ def plan_html(assembly: Assembly, plan: Plan, images: dict[str, bytes], relation
 <h2>Summary</h2>{summary}{interfering}
 <div class="grid" style="gap:16px">{views}</div>
 <h2>Disassembly steps</h2>{steps}
-<p><b>Assembly order</b>: {order}</p>
+<p><b>Assembly order</b>: {order}</p>{stability}
 {_failure_section(plan)}
 <h2>Step by step</h2><div class="grid">{per_step}</div>
 {_relation_section(relations)}
@@ -205,6 +219,15 @@ def write_plan_report(assembly: Assembly, plan: Plan, out_dir, relations: Relati
         keep("exploded.png", render_exploded(assembly, plan, width=width, height=height))
     if plan.unremoved:
         keep("unremoved.png", render_unremoved(assembly, plan, width=width, height=height))
+    # Where a hand must first hold a part: the first assembly state of each part held so.
+    firsts: dict[str, int] = {}
+    for k, step in enumerate(reversed(plan.steps)):
+        for name in step.hold:
+            firsts.setdefault(name, k)
+    for k in sorted(set(firsts.values()))[:3]:
+        step = plan.steps[len(plan.steps) - 1 - k]
+        keep(f"hold_{plan.assembly_order.index(step.part) + 1:03d}.png",
+             render_hold(assembly, plan, step, width=width, height=height))
     if gif and plan.steps:
         write_gif(animation_frames(assembly, plan, width=int(width * 0.6), height=int(height * 0.6)),
                   out / "disassembly.gif")

@@ -1,0 +1,409 @@
+"""Gravity stability of an assembly order: is every part held in every state?
+
+An assembly order is a sequence of states, each the parts placed so far (the reversed
+disassembly; parts the plan never removed are there from the start). In every state each
+placed part, or each group placed as one unit, must be **held**, by the first of:
+
+``fixture``
+    The part the cell clamps: the one named, or else the heaviest part the assembly may
+    start with (:func:`default_fixture`).
+``fastened``
+    A screwed relation with a part already placed, or a press fit: the pair overlaps at
+    rest (``Plan.interfering``: an inserted pin, a modelled thread).
+``supported``
+    Its centre of mass, projected along `up`, lies inside the convex hull of its contacts
+    with placed parts on its faces that face down, by at least
+    ``Tolerances.support_margin`` of its size. A face counts as facing down within
+    ``Tolerances.support_angle_deg`` of ``-up``: friction (μ ≈ 0.6) holds a part on a
+    slope up to about 31°, not on a steeper one.
+``captured``
+    No free direction is left under gravity: sweeping it straight down and along eight
+    directions 45° below the horizon hits a placed part, and so do both ways along some
+    horizontal direction (a pin in a horizontal bore, a slider between two walls), so it
+    can neither fall nor tip.
+
+A part none of these hold is ``unheld``: the step that places it is marked ``hold`` (a
+second gripper or a fixture holds it), and it stays marked, step after step, until what
+holds it arrives. A part held by hand holds others meanwhile.
+
+Every test is monotone in the parts placed: another part can only add a contact, a
+blocker or a fastening. So the parts that held a part when it was placed
+(``Step.held_by``) keep it held in any order that places them first, and the optimiser
+takes exactly those as precedences (:mod:`glare.optimization.precedence`).
+
+Not modelled: loads (a part set on the far end of a supported plank may tip it; the
+plank's test is its own weight), friction on steep faces, and how a group's subplan comes
+apart once out (on a bench, not in the cell).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+import shapely
+import trimesh
+
+from ..errors import InputError, UnknownPartError
+from ..geometry.rays import RayScene, first_entries
+from ..geometry.sampling import chord_error
+from ..model.assembly import Assembly
+from ..model.plan import Plan, Step
+from ..model.relation import RelationalModel, RelationType
+from ..tolerances import TOLERANCES, Tolerances
+
+__all__ = ["HOW", "Support", "StabilityChecker", "default_fixture", "check_order", "stable_order"]
+
+#: How a part can be held, strongest first; ``unheld`` needs a hold.
+HOW = ("fixture", "fastened", "supported", "captured", "unheld")
+
+
+@dataclass(frozen=True, slots=True)
+class Support:
+    """How a part (or a group placed as one unit) is held in one state.
+
+    Attributes
+    ----------
+    parts : tuple of str
+        The part, or the group, judged as one rigid body.
+    how : str
+        One of :data:`HOW`.
+    by : tuple of str
+        Parts already placed that hold it (fastening partners, support contacts or the
+        parts its gravity sweeps hit); empty for the fixture and when unheld.
+    """
+
+    parts: tuple[str, ...]
+    how: str
+    by: tuple[str, ...] = ()
+
+    @property
+    def held(self) -> bool:
+        return self.how != "unheld"
+
+
+def _frame(up: np.ndarray) -> np.ndarray:
+    """(2, 3) orthonormal horizontal axes for `up` (unit)."""
+    seed = np.eye(3)[int(np.argmin(np.abs(up)))]
+    e1 = np.cross(up, seed)
+    e1 /= np.linalg.norm(e1)
+    return np.vstack([e1, np.cross(up, e1)])
+
+
+class StabilityChecker:
+    """The stability rule on one assembly, with each part's contacts found once.
+
+    Parameters
+    ----------
+    assembly : Assembly
+    relations : RelationalModel
+        Screwed relations fasten; the others are not needed (contacts come from geometry).
+    up : (3,) float
+        Against gravity, world frame; normalised here.
+    interfering : iterable of (str, str)
+        Pairs that overlap at rest: press fits, modelled threads (``Plan.interfering``).
+    tolerances : Tolerances
+        ``support_angle_deg``, ``support_margin`` and ``contact``.
+    interference : float
+        Overlap depth the gravity sweeps ignore (as the planner's).
+    samples : int
+        Area samples per part on its faces that face down, beside their corners and
+        centroids: the support polygon is the hull of those that touch, so it falls short of
+        the true contact by about the samples' spacing (a safe error: a part on the edge of
+        balance is called unheld).
+    """
+
+    def __init__(self, assembly: Assembly, relations: RelationalModel, *, up, interfering=(),
+                 tolerances: Tolerances = TOLERANCES, interference: float = 0.0, samples: int = 512) -> None:
+        self.samples = int(samples)
+        up = np.asarray(up, dtype=np.float64).reshape(-1)
+        if up.shape != (3,) or not np.isfinite(up).all() or np.linalg.norm(up) < 1e-12:
+            raise InputError(f"up must be a non-zero 3-vector, got {up!r}")
+        self.assembly = assembly
+        self.up = up / np.linalg.norm(up)
+        self.tolerances = tolerances
+        self.interference = interference
+        self.horizontal = _frame(self.up)
+        self.fasteners: dict[str, set[str]] = {n: set() for n in assembly.names}
+        for r in relations:
+            if r.type is RelationType.SCREWED:
+                a, b = r.parts
+                self.fasteners[a].add(b)
+                self.fasteners[b].add(a)
+        for a, b in interfering:
+            if a in self.fasteners and b in self.fasteners:
+                self.fasteners[a].add(b)
+                self.fasteners[b].add(a)
+        self.mass: dict[str, tuple[float, np.ndarray]] = {}
+        for part in assembly:
+            mesh = part.mesh
+            solid = mesh if mesh.is_volume else mesh.convex_hull
+            self.mass[part.name] = (float(abs(solid.volume)), np.asarray(solid.center_mass, dtype=np.float64))
+        self.contacts = self._contacts()
+        self._world = None
+
+    # -- geometry, once ---------------------------------------------------------------------
+    def _contacts(self) -> dict[str, list[tuple[str, np.ndarray]]]:
+        """For each part, ``[(other, points (k, 3))]``: points of its downward faces resting on `other`.
+
+        From points of each face facing down (its centroid, and its corners drawn a little
+        towards it, so that a corner on the edge of a seat still lands on it), a ray starts
+        a little inside the part and runs down past the face by as much: the first part it
+        enters there is what the point rests on. The reach covers both parts' chord error,
+        so tessellated curved seats count. Each part's rays run in a scene of only the parts
+        whose boxes come that near, never its own faces, which may coincide with its seat's.
+        """
+        assembly, up = self.assembly, self.up
+        chord = {p.name: chord_error(p.mesh) for p in assembly}
+        widest = max(chord.values(), default=0.0)
+        cos_down = np.cos(np.radians(self.tolerances.support_angle_deg))
+        names = assembly.names
+        boxes = np.array([assembly.part(n).bounds for n in names]).reshape(len(names), 2, 3)
+        out: dict[str, list[tuple[str, np.ndarray]]] = {}
+        for i, part in enumerate(assembly):
+            mesh = part.mesh
+            out[part.name] = []
+            down = np.asarray(mesh.face_normals) @ -up >= cos_down
+            reach = 10.0 * self.tolerances.contact + chord[part.name] + widest
+            near = np.all(boxes[:, 0] <= boxes[i, 1] + reach, axis=1) & np.all(boxes[:, 1] >= boxes[i, 0] - reach, axis=1)
+            near[i] = False
+            if not down.any() or not near.any():
+                continue
+            corners = np.asarray(mesh.triangles)[down]  # (k, 3, 3)
+            centres = corners.mean(axis=1)
+            # Area samples too: the contact is where the part's face meets its seat's, and a
+            # big face has its corners off the seat (a box on a narrower post).
+            spread, _ = trimesh.sample.sample_surface(mesh.submesh([np.flatnonzero(down)], append=True),
+                                                      self.samples, seed=i)
+            points = np.vstack([centres, (corners + 1e-4 * (centres[:, None] - corners)).reshape(-1, 3), spread])
+            scene = RayScene(assembly, [names[j] for j in np.flatnonzero(near)])
+            hit = first_entries(scene.scene, scene.offset, scene.face_normals, points + reach * up, -up,
+                                step=1e-6 * (part.diagonal + 1.0), starts=scene.starts, end=2.0 * reach)
+            for g in np.unique(hit[hit >= 0]):
+                out[part.name].append((scene.names[int(g)], points[hit == g]))
+        return out
+
+    @property
+    def world(self):
+        """The collision world for the gravity sweeps, built on the first `captured` test."""
+        if self._world is None:
+            from ..geometry.sweep import CollisionWorld
+
+            self._world = CollisionWorld(self.assembly, tolerances=self.tolerances, interference=self.interference)
+        return self._world
+
+    # -- the rule ---------------------------------------------------------------------------
+    def support(self, parts: Sequence[str], placed: Iterable[str], fixture: str | None = None) -> Support:
+        """How the rigid body `parts` is held by the parts `placed` (which may include it).
+
+        Parameters
+        ----------
+        parts : sequence of str
+            One part, or a group placed as one unit.
+        placed : iterable of str
+            Parts in place and held (by the rule or by hand).
+        fixture : str or None
+            The part the cell clamps.
+
+        Returns
+        -------
+        Support
+        """
+        body = tuple(parts)
+        for name in body:
+            if name not in self.fasteners:
+                raise UnknownPartError(f"no part named {name!r} in assembly {self.assembly.name!r}")
+        mine = set(body)
+        others = set(placed) - mine
+        if fixture is not None and fixture in mine:
+            return Support(body, "fixture")
+        fastened = sorted({o for p in body for o in self.fasteners[p] if o in others})
+        if fastened:
+            return Support(body, "fastened", tuple(fastened))
+        supporters = self._supporters(body, others)
+        if supporters:
+            return Support(body, "supported", supporters)
+        blockers = self._captured_by(body, others)
+        if blockers:
+            return Support(body, "captured", blockers)
+        return Support(body, "unheld")
+
+    def _supporters(self, body: tuple[str, ...], others: set[str]) -> tuple[str, ...]:
+        """The parts of `others` whose contacts hold `body`'s centre of mass, or () if they do not."""
+        touching = [(o, pts) for p in body for o, pts in self.contacts[p] if o in others]
+        if not touching:
+            return ()
+        weights = np.array([self.mass[p][0] for p in body])
+        centre = np.array([self.mass[p][1] for p in body])
+        com = (weights @ centre) / weights.sum() if weights.sum() > 0 else centre.mean(axis=0)
+        flat = np.vstack([pts for _, pts in touching]) @ self.horizontal.T
+        hull = shapely.MultiPoint(flat).convex_hull
+        size = max(self.assembly.part(p).diagonal for p in body)
+        if hull.area <= 0.0:
+            return ()  # a line or point of contact: it rolls or tips
+        if hull.exterior.distance(shapely.Point(com @ self.horizontal.T)) < self.tolerances.support_margin * size:
+            return ()
+        if not hull.contains(shapely.Point(com @ self.horizontal.T)):
+            return ()
+        return tuple(sorted({o for o, _ in touching}))
+
+    def _gravity_directions(self) -> tuple[np.ndarray, np.ndarray]:
+        """(9, 3) directions gravity may take a part along, and (4, 2, 3) horizontal ± pairs."""
+        angles = np.arange(8) * np.pi / 4
+        ring = np.cos(angles)[:, None] * self.horizontal[0] + np.sin(angles)[:, None] * self.horizontal[1]
+        falls = np.vstack([-self.up, (ring - self.up) / np.sqrt(2.0)])
+        pairs = np.stack([ring[:4], -ring[:4]], axis=1)
+        return falls, pairs
+
+    def _captured_by(self, body: tuple[str, ...], others: set[str]) -> tuple[str, ...]:
+        """The parts of `others` that leave `body` no way down and no tipping, or ()."""
+        if not others:
+            return ()
+        world = self.world
+        obstacles = sorted(others)
+
+        def first_blocker(d: np.ndarray) -> str | None:
+            for p in body:
+                sweep = world.sweep(p, d, obstacles, stop_at_first=True)
+                if not sweep.free:
+                    return sweep.blockers[0]
+            return None
+
+        falls, pairs = self._gravity_directions()
+        found = set()
+        for d in falls:
+            b = first_blocker(d)
+            if b is None:
+                return ()
+            found.add(b)
+        for plus, minus in pairs:
+            a = first_blocker(plus)
+            b = first_blocker(minus) if a is not None else None
+            if a is not None and b is not None:
+                return tuple(sorted(found | {a, b}))
+        return ()
+
+
+def _units(plan: Plan) -> list[tuple[str, ...]]:
+    """What the assembly order places, in order: the parts never removed (one by one), then
+    each step's parts (a group as one unit), reversed."""
+    return [(u.part,) for u in plan.unremoved] + [s.parts for s in reversed(plan.steps)]
+
+
+def default_fixture(plan: Plan, checker: StabilityChecker) -> str | None:
+    """The part the cell clamps when none is named: the heaviest part the assembly may start
+    with (a part never removed, or one whose step may come last in the disassembly).
+
+    Returns
+    -------
+    str or None
+        None for a plan without parts.
+    """
+    from ..optimization.precedence import precedence_matrix
+
+    if plan.unremoved:
+        first = [u.part for u in plan.unremoved]
+    elif plan.steps:
+        before, _ = precedence_matrix(plan.steps, plan.interfering)
+        first = [p for s, row in zip(plan.steps, before) if not row.any() for p in s.parts]
+    else:
+        return None
+    return max(first, key=lambda p: (checker.mass[p][0], p))
+
+
+def _fixture(plan: Plan, checker: StabilityChecker, fixture: str | None) -> str | None:
+    if fixture is None:
+        return default_fixture(plan, checker)
+    if fixture not in plan.parts:
+        raise UnknownPartError(f"fixture {fixture!r} is not a part of {plan.assembly_name!r}; "
+                               f"name one of {', '.join(plan.parts[:8])}{', ...' if len(plan.parts) > 8 else ''}")
+    return fixture
+
+
+def check_order(plan: Plan, checker: StabilityChecker, fixture: str | None = None) -> Plan:
+    """`plan` with each step's stability in its own order: ``support``, ``held_by`` and ``hold``.
+
+    Parameters
+    ----------
+    plan : Plan
+    checker : StabilityChecker
+    fixture : str or None
+        The part the cell clamps; None for :func:`default_fixture`. Parts placed before it
+        rest on nothing.
+
+    Returns
+    -------
+    Plan
+        Same steps in the same order; ``Plan.up`` and ``Plan.fixture`` set. A step's
+        ``hold`` lists the parts a hand must hold once it is placed (its own parts when
+        they are unheld, and earlier ones still waiting for what holds them).
+    """
+    fixture = _fixture(plan, checker, fixture)
+    placed: set[str] = set()
+    waiting: list[tuple[str, ...]] = []
+    by_step: dict[int, Support] = {}
+    holds: dict[int, tuple[str, ...]] = {}
+    for unit, step in zip(_units(plan), [None] * len(plan.unremoved) + list(reversed(plan.steps))):
+        placed.update(unit)
+        verdict = checker.support(unit, placed, fixture)
+        waiting = [w for w in waiting if not checker.support(w, placed, fixture).held]
+        if not verdict.held:
+            waiting.append(unit)
+        if step is not None:
+            by_step[step.index] = verdict
+            holds[step.index] = tuple(p for w in waiting for p in w)
+    steps = tuple(replace(s, support=by_step[s.index].how, held_by=by_step[s.index].by, hold=holds[s.index])
+                  for s in plan.steps)
+    return replace(plan, steps=steps, up=tuple(float(x) for x in checker.up), fixture=fixture)
+
+
+def stable_order(plan: Plan, checker: StabilityChecker, fixture: str | None = None, *, scan: int = 64) -> Plan:
+    """`plan` reordered, within its precedences, so that every state of its assembly order is
+    held where some order allows it, and then checked (:func:`check_order`).
+
+    Greedy over the assembly order: of the steps whose precedences are met, the first in the
+    plan's own reversed order that the rule holds is placed next (the fixture as soon as it
+    may be); when none is held, the first one is placed and marked ``hold``.
+
+    Parameters
+    ----------
+    plan : Plan
+    checker : StabilityChecker
+    fixture : str or None
+    scan : int
+        Ready steps tried per state before one is placed held by hand.
+
+    Returns
+    -------
+    Plan
+    """
+    from ..optimization.cost import with_clearance
+    from ..optimization.precedence import precedence_matrix
+
+    fixture = _fixture(plan, checker, fixture)
+    steps = list(plan.steps)
+    n = len(steps)
+    if n == 0:
+        return check_order(plan, checker, fixture)
+    before, _ = precedence_matrix(steps, plan.interfering)
+    # Assembly: step b is placed before step a when a must be removed before b.
+    placed = {u.part for u in plan.unremoved}
+    left = list(range(n - 1, -1, -1))
+    assembly_order: list[int] = []
+    done = np.zeros(n, dtype=bool)
+    while left:
+        ready = [i for i in left if not (before[i] & ~done).any()]
+        ready.sort(key=lambda i: fixture not in steps[i].parts)
+        chosen = next((i for i in ready[:scan] if checker.support(steps[i].parts, placed | set(steps[i].parts),
+                                                                  fixture).held), ready[0])
+        assembly_order.append(chosen)
+        left.remove(chosen)
+        done[chosen] = True
+        placed.update(steps[chosen].parts)
+    order = [steps[i].part for i in reversed(assembly_order)]
+    if order == [s.part for s in steps]:
+        return check_order(plan, checker, fixture)
+    # The planned travels clear the parts in place in the planner's order; in another order
+    # more may be in place, so each step travels past the whole assembly instead.
+    return check_order(with_clearance(plan.reordered(order), checker.assembly), checker, fixture)
