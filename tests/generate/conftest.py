@@ -6,7 +6,8 @@ from glare.generate import FAMILIES, generate_assembly
 
 #: Part range per family for the samples: the smallest each family makes, to stay fast.
 SMALL = {"bolted": (3, 12), "shaft": (15, 18), "flange": (10, 14), "pegboard": (2, 8), "box": (3, 8),
-         "puzzle": (3, 4), "cranfield": (10, 12), "interlocked": (2, 6), "scale": (50, 55)}
+         "puzzle": (3, 4), "cranfield": (10, 12), "interlocked": (2, 6), "scale": (50, 55),
+         "gravity": (4, 9)}
 SEED = 11
 
 

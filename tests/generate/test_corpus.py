@@ -58,9 +58,9 @@ def test_generation_is_deterministic_by_seed():
 
 def test_schedule_mixes_families_within_the_range():
     families = schedule("all", 30)
-    assert len(set(families)) == 9  # every family meets 2-60 parts
+    assert len(set(families)) == 10  # every family meets 2-60 parts
     assert families.count("interlocked") < families.count("bolted")
-    assert set(schedule("all", 20, parts_max=9)) == {"bolted", "pegboard", "box", "puzzle", "interlocked"}
+    assert set(schedule("all", 20, parts_max=9)) == {"bolted", "pegboard", "box", "puzzle", "interlocked", "gravity"}
 
 
 @pytest.mark.parametrize("family, lo, hi, match", [

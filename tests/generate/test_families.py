@@ -33,12 +33,14 @@ def test_sample_is_what_the_family_promises(samples, family):
     assert len(set(gen.names)) == len(gen.parts)
     assert set(gen.relations.parts()) <= set(gen.names)
     # the design is turned away from the axes, so nothing downstream may assume axis-aligned input
+    # (gravity turns about z only: +z stays up)
     assert not np.allclose(np.abs(gen.rotation), np.eye(3), atol=1e-3)
     if family == "interlocked":
         assert not gen.translational and gen.remaining
     else:
         assert gen.translational and not gen.remaining
-        assert sorted(s.part for s in gen.sequence) == sorted(gen.names)
+        # a group step moves several parts; every part leaves exactly once
+        assert sorted(p for s in gen.sequence for p in s.parts) == sorted(gen.names)
     for step in gen.sequence:
         assert np.linalg.norm(step.direction) == pytest.approx(1.0)
 

@@ -19,7 +19,7 @@ from ..model.assembly import Assembly, Part
 from ..model.relation import Region, Relation, RelationalModel, RelationSource, RelationType
 from .csg import Difference, Placed, Shape, manifold_arrays, rigid, to_manifold
 
-__all__ = ["GenPart", "TruthStep", "Generated", "Builder", "random_rotation", "plane_frame"]
+__all__ = ["GenPart", "TruthStep", "Generated", "Builder", "random_rotation", "z_rotation", "plane_frame"]
 
 #: Two triangles lie in one contact plane when their distance along the normal is below
 #: this (mm); design coordinates are exact up to float rounding.
@@ -49,13 +49,21 @@ class TruthStep:
     twist : bool
         True for a screwed part: it is unscrewed about `direction` before it is pulled.
     distance : float
-        Travel (mm) until the part is past every part still in place along `direction`.
+        Travel (mm) until the part is past every part still in place along `direction`
+        (for a group, until every member is).
+    parts : tuple of str
+        Every part the step moves, `part` (the one grasped) first: ``(part,)`` for a single
+        part, more for a group that leaves as one rigid unit (see ``Generated.groups``).
     """
 
     part: str
     direction: np.ndarray
     twist: bool = False
     distance: float = 0.0
+    parts: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "parts", (self.part,) + tuple(p for p in self.parts if p != self.part))
 
 
 @dataclass(frozen=True)
@@ -74,8 +82,11 @@ class Generated:
         The true relations; ``threaded`` names the fasteners.
     sequence : tuple of TruthStep
         A feasible disassembly order; when `translational` is False, the removable prefix.
+        A step may move a group as one unit (``TruthStep.parts``).
     translational : bool
         False when no sequence of translations takes the assembly apart (interlocked).
+        True when the sequence takes every part out, a group counting as one rigid unit:
+        its members leave together and are never separated from each other.
     remaining : tuple of str
         Parts that stay interlocked after `sequence` (empty when `translational`).
     rotation : (3, 3) float
@@ -83,6 +94,19 @@ class Generated:
     validation : str
         Verdict of :func:`glare.verify.validate` on the true sequence: ``valid``,
         ``invalid``, ``error``, or ``skipped`` (no planner yet, or too many parts).
+    up : (3,) float or None
+        World direction against gravity, for families built to stand (design +z, kept up
+        by a rotation about z only); None where the family has no up (random rotation).
+    groups : tuple of tuple of str
+        Parts that no translation separates from each other (riveted, interlinked) and
+        that leave the assembly as one rigid unit, in one step of `sequence`.
+    modules : tuple of tuple of str
+        Parts fastened into one subassembly (a cartridge with its bearing and shaft); they
+        can come apart, but belong together (the fasteners joining a module to the rest are
+        not in it).
+    stable_before : tuple of (str, str)
+        Pairs (a, b): every gravity-stable assembly order places a before b (b rests on
+        a). The family says which pairs it lists (:mod:`glare.generate.families.gravity`).
     """
 
     name: str
@@ -96,6 +120,10 @@ class Generated:
     remaining: tuple[str, ...] = ()
     rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
     validation: str = "skipped"
+    up: np.ndarray | None = None
+    groups: tuple[tuple[str, ...], ...] = ()
+    modules: tuple[tuple[str, ...], ...] = ()
+    stable_before: tuple[tuple[str, str], ...] = ()
 
     @property
     def names(self) -> list[str]:
@@ -120,6 +148,13 @@ def random_rotation(rng: np.random.Generator) -> np.ndarray:
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
     ])
+
+
+def z_rotation(rng: np.random.Generator) -> np.ndarray:
+    """(3, 3) rotation about +z by an angle drawn uniformly in [0, 2 pi): +z stays up."""
+    angle = float(rng.uniform(0.0, 2.0 * np.pi))
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def plane_frame(normal: np.ndarray) -> np.ndarray:
@@ -164,8 +199,12 @@ class Builder:
         self._cuts: dict[str, list[Shape]] = {}
         self._threaded: set[str] = set()
         self._contacts: list[_Contact] = []
-        self._steps: list[tuple[str, np.ndarray, bool]] = []
+        self._steps: list[tuple[str, np.ndarray, bool, tuple[str, ...]]] = []
         self._remaining: list[str] = []
+        self._up = False
+        self._groups: list[tuple[str, ...]] = []
+        self._modules: list[tuple[str, ...]] = []
+        self._before: list[tuple[str, str]] = []
 
     # -- description ---------------------------------------------------------------
 
@@ -190,6 +229,16 @@ class Builder:
     def part_count(self) -> int:
         return len(self._shapes)
 
+    @property
+    def groups(self) -> tuple[tuple[str, ...], ...]:
+        """The groups declared so far (:meth:`group`)."""
+        return tuple(self._groups)
+
+    @property
+    def threaded(self) -> frozenset:
+        """Names of the parts added with ``threaded=True`` (fasteners)."""
+        return frozenset(self._threaded)
+
     def congruent(self, a: str, b: str, point, normal) -> None:
         """Planar contact in the plane through `point` with `normal` pointing from b into a."""
         self._contacts.append(_Contact(RelationType.CONGRUENT, (a, b), np.asarray(point, float), _unit(normal)))
@@ -202,13 +251,46 @@ class Builder:
         self._contacts.append(_Contact(kind, (shaft, hole), np.asarray(point, float), _unit(axis),
                                        float(radius), float(clearance)))
 
-    def step(self, part: str, direction, *, twist: bool = False) -> None:
-        """Append the removal of `part` along `direction` (design frame) to the true sequence."""
-        self._steps.append((part, _unit(direction), twist))
+    def step(self, part: str, direction, *, twist: bool = False, parts=()) -> None:
+        """Append the removal of `part` along `direction` (design frame) to the true sequence.
+
+        With `parts`, the step moves them all as one rigid unit, `part` (grasped) first.
+        """
+        self._steps.append((part, _unit(direction), twist, (part,) + tuple(p for p in parts if p != part)))
 
     def stuck(self, *parts: str) -> None:
         """Mark `parts` as interlocked: no translation separates them."""
         self._remaining.extend(parts)
+
+    # -- gravity -------------------------------------------------------------------
+
+    def keep_up(self) -> None:
+        """Keep design +z up in the world: :meth:`build` turns about z only and records `up`."""
+        self._up = True
+
+    def group(self, *parts: str) -> None:
+        """Mark `parts` as one group: inseparable by translation, they leave as one unit."""
+        self._groups.append(tuple(parts))
+
+    def module(self, *parts: str) -> None:
+        """Mark `parts` as one module: fastened together into a subassembly."""
+        self._modules.append(tuple(parts))
+
+    def before(self, a: str, b: str) -> None:
+        """Gravity needs `a` placed before `b` in every stable assembly order."""
+        if (a, b) not in self._before:
+            self._before.append((a, b))
+
+    def resting(self) -> list[tuple[str, str]]:
+        """(support, part) for every declared planar contact whose normal is design +z:
+        `part` lies on an upward face of `support`. In declaration order, without repeats."""
+        pairs = []
+        for c in self._contacts:
+            if c.kind is RelationType.CONGRUENT and c.direction[2] > _FACING_COS:
+                pair = (c.parts[1], c.parts[0])
+                if pair not in pairs:
+                    pairs.append(pair)
+        return pairs
 
     # -- placement -----------------------------------------------------------------
 
@@ -219,35 +301,55 @@ class Builder:
         ----------
         name : str
         rotation : (3, 3) float, optional
-            World rotation; drawn from the builder's generator when omitted.
+            World rotation; drawn from the builder's generator when omitted (about z only
+            after :meth:`keep_up`).
+
+        Raises
+        ------
+        ValueError
+            A generator bug: a group, module, pair or step names an unknown part, or a
+            `rotation` given after :meth:`keep_up` tilts +z.
         """
         names = list(self._shapes)
+        self._check_names()
         shapes = {n: Difference(self._shapes[n], tuple(self._cuts[n])) if self._cuts[n] else self._shapes[n]
                   for n in names}
         local = {n: manifold_arrays(to_manifold(shapes[n])) for n in names}
         if rotation is None:
-            rotation = random_rotation(self.rng)
+            rotation = z_rotation(self.rng) if self._up else random_rotation(self.rng)
         rotation = np.asarray(rotation, dtype=np.float64)
+        if self._up and not np.allclose(rotation[:, 2], (0.0, 0.0, 1.0), atol=1e-9):
+            raise ValueError(f"generator bug: {self.family} keeps +z up, but the rotation takes it to "
+                             f"{rotation[:, 2].round(6).tolist()}")
         self._polygons: dict = {}
         relations = [r for c in self._contacts for r in self._relations(c, local, rotation)]
         meshes = {n: (v @ rotation.T, f) for n, (v, f) in local.items()}
         steps, gone = [], set()
-        for part, direction, twist in self._steps:
-            gone.add(part)
+        for part, direction, twist, moved in self._steps:
+            gone.update(moved)
             rest = [m for m in names if m not in gone]
             d = direction
-            own = local[part][0] @ d
-            others = max((float((local[m][0] @ d).max()) for m in rest), default=float(own.min()))
-            distance = max(others - float(own.min()), 0.0) + 1.0
-            steps.append(TruthStep(part, rotation @ d, twist, round(distance, 6)))
+            own = min(float((local[m][0] @ d).min()) for m in moved)
+            others = max((float((local[m][0] @ d).max()) for m in rest), default=own)
+            distance = max(others - own, 0.0) + 1.0
+            steps.append(TruthStep(part, rotation @ d, twist, round(distance, 6), moved))
         world = rigid(rotation)
         parts = tuple(GenPart(n, Placed(shapes[n], world), n in self._threaded) for n in names)
         model = RelationalModel(tuple(relations), frozenset(self._threaded), units="mm")
         return Generated(
             name=name, family=self.family, seed=self.seed, parts=parts, meshes=meshes, relations=model,
             sequence=tuple(steps), translational=not self._remaining, remaining=tuple(self._remaining),
-            rotation=rotation,
+            rotation=rotation, up=rotation[:, 2].copy() if self._up else None, groups=tuple(self._groups),
+            modules=tuple(self._modules), stable_before=tuple(self._before),
         )
+
+    def _check_names(self) -> None:
+        named = [("group", p) for g in self._groups for p in g] + [("module", p) for m in self._modules for p in m]
+        named += [("stable_before pair", p) for pair in self._before for p in pair]
+        named += [("step", p) for _, _, _, moved in self._steps for p in moved]
+        unknown = sorted({f"{what} {p!r}" for what, p in named if p not in self._shapes})
+        if unknown:
+            raise ValueError(f"generator bug in {self.family}: unknown parts in " + ", ".join(unknown))
 
     def _relations(self, c: _Contact, local: dict, rotation: np.ndarray) -> list[Relation]:
         """The relations of one declared contact: one per separate planar overlap (the two

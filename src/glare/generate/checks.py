@@ -8,8 +8,14 @@
 - Every true relation has a contact: a planar overlap of positive area, an axial overlap
   of positive length.
 - The true sequence is feasible: each part leaves along its direction without hitting a
-  part still in place (:func:`sweep_blockers`, the planner's swept collision).
+  part still in place (:func:`sweep_blockers`, the planner's swept collision). A group
+  step moves its parts as one unit: each member is swept against the parts outside it.
 - An interlocked assembly's remaining parts are blocked along every tested direction.
+- Each group (``Generated.groups``) leaves in one step, and each member is blocked by the
+  other members along every tested direction: the group really is one unit.
+- Each ``stable_before`` pair (a, b) agrees with the reversed sequence: a's step comes
+  after b's in the disassembly (or a remains), never before it; pairs inside one step are
+  a generator bug too (they are placed together).
 """
 
 from __future__ import annotations
@@ -47,6 +53,8 @@ class CheckReport:
     empty_relations: list = field(default_factory=list)  # (index, parts, why)
     blocked_steps: list = field(default_factory=list)  # (step index, part, blockers)
     free_remaining: list = field(default_factory=list)  # interlocked parts that could leave
+    loose_groups: list = field(default_factory=list)  # (group member, why): not one unit
+    unstable_pairs: list = field(default_factory=list)  # stable_before (a, b) the sequence breaks
     validate: str = "skipped"  # glare.verify.validate: valid, invalid, error, or skipped
 
     @property
@@ -54,7 +62,7 @@ class CheckReport:
         """Nothing found by the generator's own checks. The planner's verdict (`validate`) is
         reported beside it, not part of it: a false alarm there must not shape the corpus."""
         return not (self.overlaps or self.floating or self.components != 1 or self.empty_relations
-                    or self.blocked_steps or self.free_remaining)
+                    or self.blocked_steps or self.free_remaining or self.loose_groups or self.unstable_pairs)
 
     def summary(self) -> str:
         items = []
@@ -70,6 +78,11 @@ class CheckReport:
             items.append("blocked steps " + ", ".join(f"{i} {p} by {b[:3]}" for i, p, b in self.blocked_steps[:5]))
         if self.free_remaining:
             items.append("interlocked parts that can leave " + ", ".join(self.free_remaining[:5]))
+        if self.loose_groups:
+            items.append("groups that are no unit " + ", ".join(f"{p} ({why})" for p, why in self.loose_groups[:5]))
+        if self.unstable_pairs:
+            items.append("stable_before pairs the sequence breaks " + ", ".join(
+                f"{a}<{b}" for a, b in self.unstable_pairs[:5]))
         text = "; ".join(items) or "ok"
         if self.validate == "invalid":
             text += " (glare.verify.validate rejects the true sequence)"
@@ -141,6 +154,7 @@ def check_generated(gen: Generated, *, sweep: bool = True, validate: bool = True
             touched = {k for pair in touching for k in pair}
         report.floating = [names[k] for k in range(len(names)) if k not in touched]
         report.components = _components(len(names), touching)
+    _check_stable_before(gen, report)
     if sweep:
         _check_sequence(gen, report)
     if validate and gen.translational:
@@ -164,15 +178,29 @@ def sweep_blockers(gen: Generated, part: str, direction, present, *, world: Coll
     return list(world.sweep(part, direction, present, stop_at_first=first).blockers)
 
 
+def _check_stable_before(gen: Generated, report: CheckReport) -> None:
+    """Every pair (a, b) of ``stable_before``: b leaves in an earlier step than a (or a stays)."""
+    step_of = {p: k for k, s in enumerate(gen.sequence) for p in s.parts}
+    last = len(gen.sequence)
+    for a, b in gen.stable_before:
+        if b not in step_of or step_of.get(a, last) <= step_of[b]:
+            report.unstable_pairs.append((a, b))
+
+
 def _check_sequence(gen: Generated, report: CheckReport) -> None:
     rng = np.random.default_rng(gen.seed)
     world = CollisionWorld(gen.assembly(), seed=gen.seed)
     present = list(gen.names)
     for k, step in enumerate(gen.sequence):
-        present.remove(step.part)
-        blockers = sweep_blockers(gen, step.part, step.direction, present, world=world)
+        for name in step.parts:
+            present.remove(name)
+        # a group moves as one unit: each member against the parts outside it
+        blockers = sorted({q for name in step.parts
+                           for q in sweep_blockers(gen, name, step.direction, present, world=world)})
         if blockers:
             report.blocked_steps.append((k, step.part, blockers))
+    if gen.groups:
+        _check_groups(gen, report, world, np.random.default_rng([gen.seed, 1]))
     if gen.translational:
         if len(present) > 1:
             report.blocked_steps.append((len(gen.sequence), present[0], ["sequence leaves parts " + ", ".join(present)]))
@@ -184,6 +212,21 @@ def _check_sequence(gen: Generated, report: CheckReport) -> None:
             if not sweep_blockers(gen, part, d, present, world=world, first=True):
                 report.free_remaining.append(part)
                 break
+
+
+def _check_groups(gen: Generated, report: CheckReport, world: CollisionWorld, rng) -> None:
+    """Each group leaves in one step, and no member leaves the other members alone."""
+    moved_together = [set(s.parts) for s in gen.sequence]
+    directions = _test_directions(rng)
+    for group in gen.groups:
+        if set(group) not in moved_together:
+            report.loose_groups.append((group[0], "not moved in one step"))
+        for part in group:
+            others = [p for p in group if p != part]
+            for d in directions:
+                if not sweep_blockers(gen, part, d, others, world=world, first=True):
+                    report.loose_groups.append((part, f"leaves the group along {np.round(d, 3).tolist()}"))
+                    break
 
 
 def _test_directions(rng) -> np.ndarray:

@@ -17,6 +17,28 @@ parts no translation separates. ``rotation`` maps the design frame to the world.
 ``validation`` is what :func:`glare.verify.validate` said of the sequence (``valid``,
 ``invalid``, ``error``, or ``skipped``: no planner installed, or more parts than
 :data:`glare.generate.corpus.VALIDATE_MAX_PARTS`).
+
+Families built to stand under gravity (``gravity``) add keys; each is written only when
+it has content, so the files of the other families are unchanged::
+
+     "up": [0, 0, 1],
+     "sequence": [..., {"index": 4, "part": "bracket", ..., "parts": ["bracket", "plate", "rivet_0", ...]}],
+     "groups": [["bracket", "plate", "rivet_0", "rivet_1"], ["link_1", "link_0", "link_2"]],
+     "modules": [["cartridge", "bearing", "shaft"]],
+     "stable_before": [["base", "frame"], ["post_0", "beam"], ...]
+
+- ``up``: the world direction against gravity (the design is turned about it only).
+- A step with ``parts`` moves all of them as one rigid unit, ``part`` (the one grasped)
+  first; a step without it moves ``part`` alone. ``translational`` stays true when the
+  sequence takes every part out this way: a group is never taken apart, so each group
+  counts as one unit.
+- ``groups``: parts no translation separates from each other (riveted, interlinked); each
+  leaves in one step whose ``parts`` are the group.
+- ``modules``: parts fastened into one subassembly (separable, but belonging together);
+  the fasteners that join a module to the rest of the assembly are not in it.
+- ``stable_before``: pairs ``[a, b]`` such that every gravity-stable assembly order places
+  ``a`` before ``b``; the reversed ``sequence`` is one such order. Which pairs a family
+  lists is in its module (:mod:`glare.generate.families.gravity`).
 """
 
 from __future__ import annotations
@@ -38,8 +60,17 @@ def _vec(v) -> list[float]:
     return [round(float(x), 9) for x in np.asarray(v).reshape(-1)]
 
 
+def _step_dict(i: int, s) -> dict:
+    out = {"index": i, "part": s.part, "direction": _vec(s.direction), "twist": bool(s.twist),
+           "distance": round(float(s.distance), 6)}
+    if len(s.parts) > 1:
+        out["parts"] = list(s.parts)
+    return out
+
+
 def truth_to_dict(gen: Generated) -> dict:
-    return {
+    """The ``truth.json`` content of `gen` (format in the module docstring)."""
+    out = {
         "format": TRUTH_FORMAT,
         "units": "mm",
         "assembly": gen.name,
@@ -49,14 +80,17 @@ def truth_to_dict(gen: Generated) -> dict:
         "parts": gen.names,
         "threaded": sorted(gen.relations.threaded),
         "rotation": [_vec(row) for row in gen.rotation],
-        "sequence": [
-            {"index": i, "part": s.part, "direction": _vec(s.direction), "twist": bool(s.twist),
-             "distance": round(float(s.distance), 6)}
-            for i, s in enumerate(gen.sequence)
-        ],
+        "sequence": [_step_dict(i, s) for i, s in enumerate(gen.sequence)],
         "remaining": list(gen.remaining),
         "validation": gen.validation,
     }
+    # gravity keys, only where there is something to say: other families' files stay as they were
+    if gen.up is not None:
+        out["up"] = _vec(gen.up)
+    for key in ("groups", "modules", "stable_before"):
+        if getattr(gen, key):
+            out[key] = [list(item) for item in getattr(gen, key)]
+    return out
 
 
 def read_truth(path) -> dict:
@@ -68,7 +102,11 @@ def read_truth(path) -> dict:
 
 
 def truth_plan(gen: Generated) -> Plan:
-    """The true sequence as a plan (twist then pull for screwed parts, pull then put otherwise)."""
+    """The true sequence as a plan (twist then pull for screwed parts, pull then put otherwise).
+
+    A group step becomes one :class:`~glare.model.Step` with ``parts`` (grasped part first,
+    no subplan: the group stays one unit); its grasp point is the grasped part's centroid.
+    """
     steps = []
     for i, s in enumerate(gen.sequence):
         direction = tuple(float(x) for x in s.direction)
@@ -79,7 +117,7 @@ def truth_plan(gen: Generated) -> Plan:
         steps.append(Step(index=i, part=s.part, level=i, sdof=SDof.ROT if s.twist else SDof.FITS,
                           direction=direction, distance=s.distance,
                           tool="screwdriver" if s.twist else "gripper", primitives=tuple(prims),
-                          position=tuple(float(x) for x in centroid)))
+                          position=tuple(float(x) for x in centroid), parts=s.parts))
     unremoved = tuple(Unremoved(part=p, reason="interlocked") for p in gen.remaining)
     return Plan(assembly_name=gen.name, source=f"generated:{gen.family}:{gen.seed}", parts=tuple(gen.names),
                 success=gen.translational, steps=tuple(steps), unremoved=unremoved)

@@ -19,6 +19,7 @@ from .cranfield import cranfield
 from .interlocked import interlocked
 from .scale import scale
 from .flange import flange
+from .gravity import gravity
 
 __all__ = ["Family", "FAMILIES"]
 
@@ -44,4 +45,6 @@ FAMILIES: dict[str, Family] = {f.name: f for f in (
     Family("interlocked", interlocked, (2, 9), 1, "riveted plates or chain links: no translation separates them"),
     Family("scale", scale, (50, 1000), 1, "base plate with a grid of modules: covers, stacks, pegs, pillow blocks"),
     Family("box", box, (3, 16), 2, "box with lid and parts in angled slots, or cabinet with drawers on rails"),
+    Family("gravity", gravity, (4, 23), 1, "modules and gravity traps, +z up: bolted bearing cartridge, riveted "
+                                           "bracket, chain on a plate, beam on two posts"),
 )}
