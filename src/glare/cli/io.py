@@ -195,7 +195,7 @@ def _cmd_demo(args) -> int:
     from ..io.plan_json import write_plan
     from ..io.relations_json import write_relations
     from ..pipeline import run
-    from .plan import steps_table
+    from .plan import stability_line, steps_table
     from .progress import progress_bar
 
     assembly = examples.load(args.name)
@@ -210,6 +210,7 @@ def _cmd_demo(args) -> int:
     console.print(f"robot time {plan.cost.total_s:.1f} s ({plan.cost.method}"
                   f"{', proven optimal' if plan.cost.optimal else ''}); "
                   f"validator: {'[green]valid[/]' if result.valid else '[red]INVALID[/]'}")
+    console.print(stability_line(plan), highlight=False)
     written = [write_relations(relations, out / f"{args.name}.relations.json"),
                write_plan(plan, out / f"{args.name}.plan.json"),
                export_glb(assembly, out / f"{args.name}.glb"), result.report_index]
