@@ -16,7 +16,7 @@ its assembly order judged three ways by the rule of :mod:`glare.planning.stabili
 A plan counts as stable when no state needs a hand to hold a part. For the gravity family
 the truth's ``stable_before`` pairs (support before what rests on it) are checked against
 the final order too. Only the gravity family keeps +z up; the other families are rotated at
-random, so their "up" is arbitrary and they measure how often the rule finds holds at all.
+random, so their "up" is arbitrary: that row measures how often the rule finds holds at all.
 """
 
 from __future__ import annotations
@@ -82,7 +82,7 @@ def main() -> None:
         with (folder / "index.csv").open(newline="") as f:
             names = [row["name"] for row in csv.DictReader(f)]
         for name in names:
-            row = _judge(folder, name)
+            row = {"corpus": folder.name.split("-")[0], **_judge(folder, name)}
             rows.append(row)
             print(f"{name}: {row['parts']} parts; planner order {'stable' if row['planner_stable'] else 'needs holds'}"
                   f", final {'stable' if row['final_stable'] else 'needs holds'}, valid {row['valid']}", flush=True)
@@ -92,8 +92,9 @@ def main() -> None:
         return f"{k}/{len(subset)} ({100.0 * k / max(len(subset), 1):.1f} %)"
 
     body = []
-    for label, subset in (("gravity (modules and gravity traps, +z up)", [r for r in rows if r["family"] == "gravity"]),
-                          ("all other families (random orientation)", [r for r in rows if r["family"] != "gravity"])):
+    for label, subset in (("--family gravity (modules and gravity traps, +z up)",
+                           [r for r in rows if r["corpus"] == "gravity"]),
+                          ("--family all (random orientation but for gravity's)", [r for r in rows if r["corpus"] == "all"])):
         if not subset:
             continue
         kept = sum(r["truth_pairs_kept"] for r in subset)

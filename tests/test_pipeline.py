@@ -17,8 +17,23 @@ class TestRun:
         assert isinstance(result, Result)
         assert result.success and result.valid and result.final is result.optimized
         assert [s.part for s in result.plan.steps] == ["top", "middle", "bottom"]
-        assert set(result.timings) == {"load_s", "relations_s", "plan_s", "optimize_s", "validate_s"}
+        assert set(result.timings) == {"load_s", "relations_s", "plan_s", "stability_s", "optimize_s", "validate_s"}
         assert all(v >= 0 for v in result.timings.values())
+
+    def test_up_none_plans_without_gravity(self):
+        result = run("example:stack", up=None, validate=False)
+        assert "stability_s" not in result.timings and result.stabilized is None
+        assert result.final.up is None and all(s.support == "" for s in result.final.steps)
+
+    def test_a_named_fixture_is_checked(self):
+        with pytest.raises(UnknownPartError, match="fixture 'lid'"):
+            run("example:stack", fixture="lid", validate=False)
+        result = run("example:stack", fixture="middle", validate=False)
+        # The bottom box must go first (the middle one sits on it) but rests on nothing, and
+        # hangs under the clamped middle one after: a hand holds it throughout.
+        assert result.final.fixture == "middle"
+        assert [(s.part, s.support, s.hold) for s in reversed(result.final.steps)] == [
+            ("bottom", "unheld", ("bottom",)), ("middle", "fixture", ("bottom",)), ("top", "supported", ("bottom",))]
 
     def test_computed_relations_are_timed_in_the_plan(self):
         result = run("example:stack", validate=False)

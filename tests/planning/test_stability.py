@@ -127,6 +127,24 @@ def test_the_planned_order_puts_the_plank_on_one_post_and_the_stable_order_waits
     assert validate(assembly, best).valid
 
 
+def test_a_plan_without_after_records_is_reordered_by_sweeps():
+    """Without `after` records only the level rule is known, which freezes the order; the
+    stable order then places each step where its own path is free of the parts placed."""
+    assembly = plank(2)
+    bare = _trap_plan(assembly)
+    bare = Plan(bare.assembly_name, "", bare.parts, True, tuple(Step(**{
+        f: getattr(s, f) for f in ("index", "part", "level", "sdof", "direction", "distance", "position")})
+        for s in bare.steps))
+    c = checker(assembly)
+    assert check_order(bare, c).holds
+    stable = stable_order(bare, c)
+    assert stable.assembly_order == ["floor", "post_0", "post_1", "plank"] and stable.holds == []
+    assert validate(assembly, stable).valid
+    # Its levels now give each step a state of its own, so the optimiser keeps that order.
+    best = check_order(optimize(stable, assembly), c)
+    assert best.assembly_order == stable.assembly_order and validate(assembly, best).valid
+
+
 def test_stability_survives_the_plan_file():
     assembly = plank(2)
     stable = stable_order(_trap_plan(assembly), checker(assembly))

@@ -6,7 +6,7 @@ placed part, or each group placed as one unit, must be **held**, by the first of
 
 ``fixture``
     The part the cell clamps: the one named, or else the heaviest part the assembly may
-    start with (:func:`default_fixture`).
+    start with that rests on nothing (:func:`default_fixture`).
 ``fastened``
     A screwed relation with a part already placed, or a press fit: the pair overlaps at
     rest (``Plan.interfering``: an inserted pin, a modelled thread).
@@ -53,10 +53,14 @@ from ..model.plan import Plan, Step
 from ..model.relation import RelationalModel, RelationType
 from ..tolerances import TOLERANCES, Tolerances
 
-__all__ = ["HOW", "Support", "StabilityChecker", "default_fixture", "check_order", "stable_order"]
+__all__ = ["HOW", "MAX_GEOMETRIC", "Support", "StabilityChecker", "default_fixture", "check_order", "stable_order"]
 
 #: How a part can be held, strongest first; ``unheld`` needs a hold.
 HOW = ("fixture", "fastened", "supported", "captured", "unheld")
+
+#: Plans without ``after`` records are reordered by sweeping each step against the parts
+#: placed before it, a few sweeps per state; beyond this many steps they keep their order.
+MAX_GEOMETRIC = 80
 
 
 @dataclass(frozen=True, slots=True)
@@ -292,24 +296,27 @@ def _units(plan: Plan) -> list[tuple[str, ...]]:
 
 
 def default_fixture(plan: Plan, checker: StabilityChecker) -> str | None:
-    """The part the cell clamps when none is named: the heaviest part the assembly may start
-    with (a part never removed, or one whose step may come last in the disassembly).
+    """The part the cell clamps when none is named: of the parts the assembly may start with
+    (a part never removed, or one whose step may come last in the disassembly), one that
+    rests on no other part, the heaviest such; the heaviest of all when each rests on some.
 
     Returns
     -------
     str or None
         None for a plan without parts.
     """
-    from ..optimization.precedence import precedence_matrix
+    from ..optimization.precedence import AFTER, precedence_matrix
 
     if plan.unremoved:
         first = [u.part for u in plan.unremoved]
     elif plan.steps:
-        before, _ = precedence_matrix(plan.steps, plan.interfering)
-        first = [p for s, row in zip(plan.steps, before) if not row.any() for p in s.parts]
+        before, rule = precedence_matrix(plan.steps, plan.interfering)
+        # Without `after` records, any step may come last in a disassembly: it is alone then.
+        free = rule != AFTER and len(plan.steps) <= MAX_GEOMETRIC
+        first = [p for s, row in zip(plan.steps, before) if free or not row.any() for p in s.parts]
     else:
         return None
-    return max(first, key=lambda p: (checker.mass[p][0], p))
+    return max(first, key=lambda p: (not checker.contacts[p], checker.mass[p][0], p))
 
 
 def _fixture(plan: Plan, checker: StabilityChecker, fixture: str | None) -> str | None:
@@ -359,12 +366,18 @@ def check_order(plan: Plan, checker: StabilityChecker, fixture: str | None = Non
 
 
 def stable_order(plan: Plan, checker: StabilityChecker, fixture: str | None = None, *, scan: int = 64) -> Plan:
-    """`plan` reordered, within its precedences, so that every state of its assembly order is
-    held where some order allows it, and then checked (:func:`check_order`).
+    """`plan` reordered, within what keeps it a valid disassembly, so that every state of its
+    assembly order is held where some order allows it, and then checked (:func:`check_order`).
 
-    Greedy over the assembly order: of the steps whose precedences are met, the first in the
-    plan's own reversed order that the rule holds is placed next (the fixture as soon as it
-    may be); when none is held, the first one is placed and marked ``hold``.
+    Greedy over the assembly order: of the steps that may be placed next, the fixture first,
+    then the first in the plan's own reversed order that the rule holds; when none is held,
+    the first that may be placed goes next and is marked ``hold``. Which steps may be placed
+    next comes from the plan's ``after`` records when it has them (the planner's: exact for
+    the chosen directions). A plan without them (a file, a generator's truth) has only the
+    conservative level rule, which would freeze its order; so its steps are placed where the
+    sweep along their own direction is free of every part placed so far, which is what makes
+    the reversed order a valid disassembly. That costs sweeps, so it is done for plans of at
+    most :data:`MAX_GEOMETRIC` steps; a greedy run that gets stuck keeps the plan's order.
 
     Parameters
     ----------
@@ -372,31 +385,49 @@ def stable_order(plan: Plan, checker: StabilityChecker, fixture: str | None = No
     checker : StabilityChecker
     fixture : str or None
     scan : int
-        Ready steps tried per state before one is placed held by hand.
+        Steps tried per state before one is placed held by hand.
 
     Returns
     -------
     Plan
     """
     from ..optimization.cost import with_clearance
-    from ..optimization.precedence import precedence_matrix
+    from ..optimization.precedence import AFTER, precedence_matrix
 
     fixture = _fixture(plan, checker, fixture)
     steps = list(plan.steps)
     n = len(steps)
     if n == 0:
         return check_order(plan, checker, fixture)
-    before, _ = precedence_matrix(steps, plan.interfering)
+    before, rule = precedence_matrix(steps, plan.interfering)
+    geometric = rule != AFTER and n <= MAX_GEOMETRIC
     # Assembly: step b is placed before step a when a must be removed before b.
     placed = {u.part for u in plan.unremoved}
     left = list(range(n - 1, -1, -1))
     assembly_order: list[int] = []
     done = np.zeros(n, dtype=bool)
+
+    def may_go(i: int) -> bool:
+        if not geometric:
+            return not (before[i] & ~done).any()
+        others = sorted(placed - set(steps[i].parts))
+        return all(checker.world.sweep(p, steps[i].direction, others, stop_at_first=True).free
+                   for p in steps[i].parts)
+
     while left:
-        ready = [i for i in left if not (before[i] & ~done).any()]
-        ready.sort(key=lambda i: fixture not in steps[i].parts)
-        chosen = next((i for i in ready[:scan] if checker.support(steps[i].parts, placed | set(steps[i].parts),
-                                                                  fixture).held), ready[0])
+        first = None
+        chosen = None
+        for i in sorted(left, key=lambda i: fixture not in steps[i].parts)[:scan]:
+            if not may_go(i):
+                continue
+            first = i if first is None else first
+            if checker.support(steps[i].parts, placed | set(steps[i].parts), fixture).held:
+                chosen = i
+                break
+        if chosen is None:
+            chosen = first if first is not None else next((i for i in left[scan:] if may_go(i)), None)
+        if chosen is None:  # stuck: no step's path is free; keep the planner's order
+            return check_order(plan, checker, fixture)
         assembly_order.append(chosen)
         left.remove(chosen)
         done[chosen] = True
@@ -404,6 +435,10 @@ def stable_order(plan: Plan, checker: StabilityChecker, fixture: str | None = No
     order = [steps[i].part for i in reversed(assembly_order)]
     if order == [s.part for s in steps]:
         return check_order(plan, checker, fixture)
+    reordered = plan.reordered(order)
+    if rule != AFTER:
+        # Levels say which steps share a state; in the new order none does for sure.
+        reordered = replace(reordered, steps=tuple(replace(s, level=s.index) for s in reordered.steps))
     # The planned travels clear the parts in place in the planner's order; in another order
     # more may be in place, so each step travels past the whole assembly instead.
-    return check_order(with_clearance(plan.reordered(order), checker.assembly), checker, fixture)
+    return check_order(with_clearance(reordered, checker.assembly), checker, fixture)
