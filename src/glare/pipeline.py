@@ -249,14 +249,19 @@ def run(
 
     report_progress(0, len(assembly), "planning")
     t0 = time.perf_counter()
+    world = None
     if planner is None:
+        from .geometry.sweep import CollisionWorld
         from .planning import plan as planner_fn
+
+        # One collision world for the planner and the stability check.
+        world = CollisionWorld(assembly, tolerances=tolerances, interference=interference, seed=seed)
 
         def on_removal(done: int, total: int, part: str) -> None:
             report_progress(done, total, f"removed {part}")
 
         planned = planner_fn(assembly, model, tolerances=tolerances, interference=interference, seed=seed,
-                             n_directions=n_directions, fallback=not strict, groups=groups, up=up,
+                             n_directions=n_directions, fallback=not strict, groups=groups, up=up, world=world,
                              progress=on_removal if progress else None)
     else:
         planned = planner(assembly, model, seed=seed)
@@ -273,7 +278,8 @@ def run(
         report_progress(0, None, "checking stability")
         t0 = time.perf_counter()
         checker = StabilityChecker(assembly, model if model is not None else RelationalModel(), up=up,
-                                   interfering=planned.interfering, tolerances=tolerances, interference=interference)
+                                   interfering=planned.interfering, tolerances=tolerances, interference=interference,
+                                   world=world)
         stable = stable_order(planned, checker, fixture)
         planned = check_order(planned, checker, fixture)
         if [s.part for s in stable.steps] != [s.part for s in planned.steps]:

@@ -43,6 +43,7 @@ steps jump over thin bars):
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import coal
@@ -99,6 +100,7 @@ class CollisionWorld:
 
     def __init__(self, assembly: Assembly, *, tolerances: Tolerances = TOLERANCES, interference: float = 0.0,
                  n_samples: int = 400, seed: int = 0) -> None:
+        started = time.perf_counter()
         self.tolerances = tolerances
         self.interference = float(interference)
         self.scale = max(assembly.diagonal, 1e-9)
@@ -122,6 +124,7 @@ class CollisionWorld:
         #: shrunk for that pair: interfering pairs and tessellation contacts
         self.allowance: dict[frozenset, dict[str, tuple[np.ndarray, coal.BVHModelOBBRSS]]]
         self._swept_cache: dict[tuple, coal.BVHModelOBBRSS | None] = {}
+        self._aabbs: np.ndarray | None = None  # (n, 2, 3) lo, hi of every part, for nudges
         self._witnesses_of: dict[str, np.ndarray] = {}
         self._solids: dict[str, manifold3d.Manifold | None] = {}
         self.interfering, self.allowance = interfering_pairs(self.bodies, self.shrink, self.contact, self.scale)
@@ -129,6 +132,8 @@ class CollisionWorld:
         #: parts inset by their chord error
         self.tessellation_contacts, chord = tessellation_pairs(self.bodies, self.interfering, self.shrink)
         self.allowance.update(chord)
+        #: wall seconds the build took (a stage that is handed a built world still counts it)
+        self.build_s = time.perf_counter() - started
 
     # -- start state ------------------------------------------------------------------------
 
@@ -180,6 +185,58 @@ class CollisionWorld:
         d = np.asarray(direction, dtype=np.float64)
         found, lo, hi, own = self._ahead(part, d / np.linalg.norm(d), obstacles, 0.0)
         return float(max(np.max(hi[found, 2] - lo[own, 2], initial=0.0), 0.0))
+
+    # -- small moves ----------------------------------------------------------------------
+    def nudge(self, part: str, direction, distance: float, obstacles) -> tuple[str, ...]:
+        """The parts of `obstacles` that `part` overlaps once moved by `distance` along `direction`.
+
+        What stops a part within that travel (a pin dropping in its bore, a box pushed into a
+        wall), with the rest allowances of a sweep: contact, tessellation and inset fits. A
+        static test at the end of the move: for a travel below the thickness of any part it
+        could pass, that is what a sweep would find. Each pair is judged on its own, so the
+        blockers among a subset of `obstacles` are those of these in it.
+
+        Parameters
+        ----------
+        part : str
+        direction : (3,) float
+            World frame; normalised here.
+        distance : float
+            Travel, units.
+        obstacles : iterable of str
+            `part` itself is skipped.
+
+        Returns
+        -------
+        tuple of str
+            In name order. Pairs that overlap at rest deeper than any inset count as blocked.
+        """
+        d = np.asarray(direction, dtype=np.float64)
+        offset = d / np.linalg.norm(d) * float(distance)
+        body = self.bodies[part]
+        lo, hi = np.minimum(body.lo, body.lo + offset), np.maximum(body.hi, body.hi + offset)
+        move = coal.Transform3s(np.eye(3), offset)
+        identity = coal.Transform3s()
+        if self._aabbs is None:
+            self._aabbs = np.array([[self.bodies[n].lo, self.bodies[n].hi] for n in self.names]).reshape(-1, 2, 3)
+        near = (np.all(self._aabbs[:, 0] <= hi + self.contact, axis=1)
+                & np.all(self._aabbs[:, 1] >= lo - self.contact, axis=1))
+        wanted = set(obstacles) - {part}
+        out = []
+        for other in sorted(self.names[k] for k in np.flatnonzero(near) if self.names[k] in wanted):
+            b = self.bodies[other]
+            pair = frozenset((part, other))
+            moving, fixed = body.bvh, b.bvh
+            if pair in self.allowance:
+                entry = self.allowance[pair]
+                moving = entry[part][1] if part in entry else moving
+                fixed = entry[other][1] if other in entry else fixed
+            elif pair in self.interfering:
+                out.append(other)
+                continue
+            if coal.collide(moving, move, fixed, identity, coal.CollisionRequest(), coal.CollisionResult()):
+                out.append(other)
+        return tuple(out)
 
     # -- sweeps ----------------------------------------------------------------------------
     def sweep(self, part: str, direction, obstacles, *, stop_at_first: bool = False) -> Sweep:

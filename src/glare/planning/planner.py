@@ -132,7 +132,7 @@ def _supports(relations: list[Relation], up: np.ndarray | None) -> set[str]:
 
 class _Planner:
     def __init__(self, assembly, relations, *, tolerances, interference, n_directions, n_samples, seed, up,
-                 max_candidates, progress, fallback=True, groups=False):
+                 max_candidates, progress, fallback=True, groups=False, world=None):
         self.fallback = fallback
         self.groups = groups
         self.notes: list[str] = []
@@ -144,9 +144,8 @@ class _Planner:
         self.max_candidates = max_candidates
         self.progress = progress
         self.times = {"raycast_s": 0.0, "directions_s": 0.0, "collision_s": 0.0, "symbolic_s": 0.0}
-        t0 = time.perf_counter()
-        self.world = CollisionWorld(assembly, tolerances=tolerances, interference=interference, seed=seed)
-        self.times["collision_s"] += time.perf_counter() - t0
+        self.world = world or CollisionWorld(assembly, tolerances=tolerances, interference=interference, seed=seed)
+        self.times["collision_s"] += self.world.build_s
         rng = np.random.default_rng(seed)
         self.samples = {p.name: surface_samples(p.mesh, n_samples, int(rng.integers(2**31))) for p in assembly.parts}
         self.cache: dict[tuple[str, str], _Try] = {}
@@ -416,6 +415,7 @@ def plan(
     max_candidates: int = 8,
     fallback: bool = True,
     groups: bool = False,
+    world: CollisionWorld | None = None,
     progress=None,
 ) -> Plan:
     """Plan the disassembly of `assembly` by translations (paper algorithms 1–3).
@@ -455,6 +455,10 @@ def plan(
         rigid unit (:mod:`.groups`), with its own subplan where it comes apart on its own;
         the plan's warnings name the groups that never do. Off by default: a plan without
         it fails where translations of single parts do not separate the assembly.
+    world : CollisionWorld or None
+        The collision world of `assembly` at these `tolerances`, `interference` and `seed`,
+        when a caller shares it with later stages (:func:`glare.run` hands it to the
+        stability check); None builds one. Its build time counts in ``timings.collision_s``.
     progress : callable or None
         Called as ``progress(removed, total, part)`` after each removal.
 
@@ -491,7 +495,7 @@ def plan(
     planner = _Planner(assembly, relations, tolerances=tolerances, interference=interference,
                        n_directions=int(n_directions), n_samples=int(n_samples), seed=seed, up=up,
                        max_candidates=int(max_candidates), progress=progress, fallback=bool(fallback),
-                       groups=bool(groups))
+                       groups=bool(groups), world=world)
     result = planner.run()
     total = time.perf_counter() - t_start
     t = planner.times

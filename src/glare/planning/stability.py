@@ -17,10 +17,10 @@ placed part, or each group placed as one unit, must be **held**, by the first of
     ``Tolerances.support_angle_deg`` of ``-up``: friction (μ ≈ 0.6) holds a part on a
     slope up to about 31°, not on a steeper one.
 ``captured``
-    No free direction is left under gravity: sweeping it straight down and along eight
-    directions 45° below the horizon hits a placed part, and so do both ways along some
-    horizontal direction (a pin in a horizontal bore, a slider between two walls), so it
-    can neither fall nor tip.
+    No free direction is left under gravity: moved by ``Tolerances.fit_clearance`` straight
+    down or along any of eight directions 45° below the horizon it meets a placed part, and
+    so it does both ways along some horizontal direction (a pin in a horizontal bore, a
+    slider between two walls), so it can neither fall nor tip.
 
 A part none of these hold is ``unheld``: the step that places it is marked ``hold`` (a
 second gripper or a fixture holds it), and it stays marked, step after step, until what
@@ -111,6 +111,9 @@ class StabilityChecker:
         ``support_angle_deg``, ``support_margin`` and ``contact``.
     interference : float
         Overlap depth the gravity sweeps ignore (as the planner's).
+    world : CollisionWorld or None
+        The planner's collision world of `assembly`, when it can be shared; else one is built
+        on the first `captured` test.
     samples : int
         Area samples per part on its faces that face down, beside their corners and
         centroids: the support polygon is the hull of those that touch, so it falls short of
@@ -119,7 +122,8 @@ class StabilityChecker:
     """
 
     def __init__(self, assembly: Assembly, relations: RelationalModel, *, up, interfering=(),
-                 tolerances: Tolerances = TOLERANCES, interference: float = 0.0, samples: int = 512) -> None:
+                 tolerances: Tolerances = TOLERANCES, interference: float = 0.0, samples: int = 512,
+                 world=None) -> None:
         self.samples = int(samples)
         up = np.asarray(up, dtype=np.float64).reshape(-1)
         if up.shape != (3,) or not np.isfinite(up).all() or np.linalg.norm(up) < 1e-12:
@@ -145,7 +149,9 @@ class StabilityChecker:
             solid = mesh if mesh.is_volume else mesh.convex_hull
             self.mass[part.name] = (float(abs(solid.volume)), np.asarray(solid.center_mass, dtype=np.float64))
         self.contacts = self._contacts()
-        self._world = None
+        self._world = world
+        self._support_cache: dict = {}
+        self._blocker_cache: dict = {}
 
     # -- geometry, once ---------------------------------------------------------------------
     def _contacts(self) -> dict[str, list[tuple[str, np.ndarray]]]:
@@ -225,7 +231,7 @@ class StabilityChecker:
         fastened = sorted({o for p in body for o in self.fasteners[p] if o in others})
         if fastened:
             return Support(body, "fastened", tuple(fastened))
-        supporters = self._supporters(body, others)
+        supporters = self._supporters(body, frozenset(o for p in body for o, _ in self.contacts[p] if o in others))
         if supporters:
             return Support(body, "supported", supporters)
         blockers = self._captured_by(body, others)
@@ -233,24 +239,27 @@ class StabilityChecker:
             return Support(body, "captured", blockers)
         return Support(body, "unheld")
 
-    def _supporters(self, body: tuple[str, ...], others: set[str]) -> tuple[str, ...]:
-        """The parts of `others` whose contacts hold `body`'s centre of mass, or () if they do not."""
-        touching = [(o, pts) for p in body for o, pts in self.contacts[p] if o in others]
-        if not touching:
-            return ()
-        weights = np.array([self.mass[p][0] for p in body])
-        centre = np.array([self.mass[p][1] for p in body])
-        com = (weights @ centre) / weights.sum() if weights.sum() > 0 else centre.mean(axis=0)
-        flat = np.vstack([pts for _, pts in touching]) @ self.horizontal.T
-        hull = shapely.MultiPoint(flat).convex_hull
-        size = max(self.assembly.part(p).diagonal for p in body)
-        if hull.area <= 0.0:
-            return ()  # a line or point of contact: it rolls or tips
-        if hull.exterior.distance(shapely.Point(com @ self.horizontal.T)) < self.tolerances.support_margin * size:
-            return ()
-        if not hull.contains(shapely.Point(com @ self.horizontal.T)):
-            return ()
-        return tuple(sorted({o for o, _ in touching}))
+    def _supporters(self, body: tuple[str, ...], touching: frozenset) -> tuple[str, ...]:
+        """`touching` (the parts in place that `body` rests on) when their contacts hold its
+        centre of mass, else (). Kept per body and set: a state is asked about many times."""
+        key = (body, touching)
+        if key in self._support_cache:
+            return self._support_cache[key]
+        found: tuple[str, ...] = ()
+        points = [pts for p in body for o, pts in self.contacts[p] if o in touching]
+        if points:
+            weights = np.array([self.mass[p][0] for p in body])
+            centre = np.array([self.mass[p][1] for p in body])
+            com = (weights @ centre) / weights.sum() if weights.sum() > 0 else centre.mean(axis=0)
+            hull = shapely.MultiPoint(np.vstack(points) @ self.horizontal.T).convex_hull
+            point = shapely.Point(com @ self.horizontal.T)
+            size = max(self.assembly.part(p).diagonal for p in body)
+            # A line or point of contact (zero area) rolls or tips; so does a centre on the edge.
+            if hull.area > 0.0 and hull.contains(point) and \
+                    hull.exterior.distance(point) >= self.tolerances.support_margin * size:
+                found = tuple(sorted(touching))
+        self._support_cache[key] = found
+        return found
 
     def _gravity_directions(self) -> tuple[np.ndarray, np.ndarray]:
         """(9, 3) directions gravity may take a part along, and (4, 2, 3) horizontal ± pairs."""
@@ -260,32 +269,49 @@ class StabilityChecker:
         pairs = np.stack([ring[:4], -ring[:4]], axis=1)
         return falls, pairs
 
+    def _blockers(self, body: tuple[str, ...]):
+        """For `body`, the parts of the whole assembly that stop it within a small move along
+        each gravity direction: ``(falls, pairs)``, a frozenset per fall direction and a pair of
+        them per horizontal axis; None when some fall direction is free of everything (it is
+        never captured).
+
+        The move is ``Tolerances.fit_clearance``: a pin that drops by its clearance and rests
+        is caught; a part that falls further is not. Each pair is judged on its own, so a
+        direction is blocked in a state exactly when one of these parts is in place: one test
+        per direction serves every state.
+        """
+        if body in self._blocker_cache:
+            return self._blocker_cache[body]
+        world = self.world
+        everything = [n for n in self.assembly.names if n not in set(body)]
+        travel = max(self.tolerances.fit_clearance, 10.0 * world.contact)
+
+        def hits(d: np.ndarray) -> frozenset:
+            return frozenset(b for p in body for b in world.nudge(p, d, travel, everything))
+
+        falls_d, pairs_d = self._gravity_directions()
+        falls = []
+        result = None
+        for d in falls_d:
+            falls.append(hits(d))
+            if not falls[-1]:
+                break
+        else:
+            result = falls, [(hits(a), hits(b)) for a, b in pairs_d]
+        self._blocker_cache[body] = result
+        return result
+
     def _captured_by(self, body: tuple[str, ...], others: set[str]) -> tuple[str, ...]:
         """The parts of `others` that leave `body` no way down and no tipping, or ()."""
-        if not others:
+        found = self._blockers(body) if others else None
+        if found is None:
             return ()
-        world = self.world
-        obstacles = sorted(others)
-
-        def first_blocker(d: np.ndarray) -> str | None:
-            for p in body:
-                sweep = world.sweep(p, d, obstacles, stop_at_first=True)
-                if not sweep.free:
-                    return sweep.blockers[0]
-            return None
-
-        falls, pairs = self._gravity_directions()
-        found = set()
-        for d in falls:
-            b = first_blocker(d)
-            if b is None:
-                return ()
-            found.add(b)
+        falls, pairs = found
+        if not all(f & others for f in falls):
+            return ()
         for plus, minus in pairs:
-            a = first_blocker(plus)
-            b = first_blocker(minus) if a is not None else None
-            if a is not None and b is not None:
-                return tuple(sorted(found | {a, b}))
+            if plus & others and minus & others:
+                return tuple(sorted({min(f & others) for f in (*falls, plus, minus)}))
         return ()
 
 
