@@ -44,8 +44,12 @@ class RayScene:
     """
 
     def __init__(self, assembly: Assembly, names) -> None:
-        self.names = [n for n in assembly.names if n in set(names)]
-        self.offset = assembly.bounds[0]
+        wanted = set(names)
+        self.names = [n for n in assembly.names if n in wanted]
+        # Near the parts it holds, not the whole assembly's corner: float32 keeps its precision,
+        # and a scene of a few parts of a big assembly costs no pass over all of them.
+        self.offset = (np.min([assembly.part(n).bounds[0] for n in self.names], axis=0) if self.names
+                       else assembly.bounds[0])
         self.scene = rtcore_scene.EmbreeScene()
         normals = []
         starts = [0]

@@ -46,7 +46,7 @@ import shapely
 import trimesh
 
 from ..errors import InputError, UnknownPartError
-from ..geometry.rays import RayScene, first_entries
+from ..geometry.rays import first_entries, mesh_scene
 from ..geometry.sampling import chord_error
 from ..model.assembly import Assembly
 from ..model.plan import Plan, Step
@@ -152,17 +152,19 @@ class StabilityChecker:
         self._world = world
         self._support_cache: dict = {}
         self._blocker_cache: dict = {}
+        self._relevant_cache: dict = {}
 
     # -- geometry, once ---------------------------------------------------------------------
     def _contacts(self) -> dict[str, list[tuple[str, np.ndarray]]]:
         """For each part, ``[(other, points (k, 3))]``: points of its downward faces resting on `other`.
 
-        From points of each face facing down (its centroid, and its corners drawn a little
-        towards it, so that a corner on the edge of a seat still lands on it), a ray starts
-        a little inside the part and runs down past the face by as much: the first part it
-        enters there is what the point rests on. The reach covers both parts' chord error,
-        so tessellated curved seats count. Each part's rays run in a scene of only the parts
-        whose boxes come that near, never its own faces, which may coincide with its seat's.
+        From points of each face facing down (its centroid, its corners drawn a little
+        towards it, so that a corner on the edge of a seat still lands on it, and area
+        samples), a ray starts a little inside the part and runs down past the face by as
+        much: a part it enters there is what the point rests on. The reach covers both
+        parts' chord error, so tessellated curved seats count. The rays run against each
+        part whose box comes that near in a scene of that part alone (built once per part),
+        never against the part's own faces, which may coincide with its seat's.
         """
         assembly, up = self.assembly, self.up
         chord = {p.name: chord_error(p.mesh) for p in assembly}
@@ -170,6 +172,7 @@ class StabilityChecker:
         cos_down = np.cos(np.radians(self.tolerances.support_angle_deg))
         names = assembly.names
         boxes = np.array([assembly.part(n).bounds for n in names]).reshape(len(names), 2, 3)
+        scenes: dict[int, tuple] = {}
         out: dict[str, list[tuple[str, np.ndarray]]] = {}
         for i, part in enumerate(assembly):
             mesh = part.mesh
@@ -187,11 +190,20 @@ class StabilityChecker:
             spread, _ = trimesh.sample.sample_surface(mesh.submesh([np.flatnonzero(down)], append=True),
                                                       self.samples, seed=i)
             points = np.vstack([centres, (corners + 1e-4 * (centres[:, None] - corners)).reshape(-1, 3), spread])
-            scene = RayScene(assembly, [names[j] for j in np.flatnonzero(near)])
-            hit = first_entries(scene.scene, scene.offset, scene.face_normals, points + reach * up, -up,
-                                step=1e-6 * (part.diagonal + 1.0), starts=scene.starts, end=2.0 * reach)
-            for g in np.unique(hit[hit >= 0]):
-                out[part.name].append((scene.names[int(g)], points[hit == g]))
+            starts = points + reach * up
+            for j in np.flatnonzero(near):
+                inside = np.all((points >= boxes[j, 0] - reach) & (points <= boxes[j, 1] + reach), axis=1)
+                if not inside.any():
+                    continue
+                if j not in scenes:
+                    other = assembly.part(names[j]).mesh
+                    scenes[j] = (mesh_scene(other.vertices, other.faces, boxes[j, 0]),
+                                 np.asarray(other.face_normals, dtype=np.float64))
+                scene, normals = scenes[j]
+                hit = first_entries(scene, boxes[j, 0], normals, starts[inside], -up,
+                                    step=1e-6 * (part.diagonal + 1.0), end=2.0 * reach)
+                if (hit >= 0).any():
+                    out[part.name].append((names[j], points[inside][hit >= 0]))
         return out
 
     @property
@@ -301,6 +313,18 @@ class StabilityChecker:
         self._blocker_cache[body] = result
         return result
 
+    def relevant(self, body: tuple[str, ...]) -> frozenset:
+        """Every part whose arrival can change how `body` is held: its fastening partners, what
+        it rests on and what stops its small moves."""
+        if body not in self._relevant_cache:
+            near = {o for p in body for o in self.fasteners[p]} | {o for p in body for o, _ in self.contacts[p]}
+            found = self._blockers(body)
+            if found is not None:
+                falls, pairs = found
+                near.update(*falls, *(side for pair in pairs for side in pair))
+            self._relevant_cache[body] = frozenset(near - set(body))
+        return self._relevant_cache[body]
+
     def _captured_by(self, body: tuple[str, ...], others: set[str]) -> tuple[str, ...]:
         """The parts of `others` that leave `body` no way down and no tipping, or ()."""
         found = self._blockers(body) if others else None
@@ -313,6 +337,34 @@ class StabilityChecker:
             if plus & others and minus & others:
                 return tuple(sorted({min(f & others) for f in (*falls, plus, minus)}))
         return ()
+
+
+class _Watch:
+    """Verdicts of bodies while parts are placed, each kept until a part arrives that can
+    change it (:meth:`StabilityChecker.relevant`). A held body stays held as parts arrive
+    (every test is monotone), so only unheld verdicts are ever recomputed."""
+
+    def __init__(self, checker: StabilityChecker, fixture: str | None, placed=()) -> None:
+        self.checker, self.fixture = checker, fixture
+        self.placed: set[str] = set(placed)
+        self.known: dict[tuple[str, ...], Support] = {}
+        self.watchers: dict[str, set[tuple[str, ...]]] = {}
+
+    def place(self, parts) -> None:
+        self.placed.update(parts)
+        for p in parts:
+            for body in self.watchers.pop(p, ()):
+                self.known.pop(body, None)
+
+    def verdict(self, body: tuple[str, ...]) -> Support:
+        """How `body` is held once it is placed too."""
+        found = self.known.get(body)
+        if found is None:
+            found = self.known[body] = self.checker.support(body, self.placed | set(body), self.fixture)
+            if not found.held:
+                for p in self.checker.relevant(body) - self.placed:
+                    self.watchers.setdefault(p, set()).add(body)
+        return found
 
 
 def _units(plan: Plan) -> list[tuple[str, ...]]:
@@ -373,14 +425,14 @@ def check_order(plan: Plan, checker: StabilityChecker, fixture: str | None = Non
         they are unheld, and earlier ones still waiting for what holds them).
     """
     fixture = _fixture(plan, checker, fixture)
-    placed: set[str] = set()
+    watch = _Watch(checker, fixture)
     waiting: list[tuple[str, ...]] = []
     by_step: dict[int, Support] = {}
     holds: dict[int, tuple[str, ...]] = {}
     for unit, step in zip(_units(plan), [None] * len(plan.unremoved) + list(reversed(plan.steps))):
-        placed.update(unit)
-        verdict = checker.support(unit, placed, fixture)
-        waiting = [w for w in waiting if not checker.support(w, placed, fixture).held]
+        watch.place(unit)
+        verdict = watch.verdict(unit)
+        waiting = [w for w in waiting if not watch.verdict(w).held]
         if not verdict.held:
             waiting.append(unit)
         if step is not None:
@@ -429,6 +481,7 @@ def stable_order(plan: Plan, checker: StabilityChecker, fixture: str | None = No
     geometric = rule != AFTER and n <= MAX_GEOMETRIC
     # Assembly: step b is placed before step a when a must be removed before b.
     placed = {u.part for u in plan.unremoved}
+    watch = _Watch(checker, fixture, placed)
     left = list(range(n - 1, -1, -1))
     assembly_order: list[int] = []
     done = np.zeros(n, dtype=bool)
@@ -447,7 +500,7 @@ def stable_order(plan: Plan, checker: StabilityChecker, fixture: str | None = No
             if not may_go(i):
                 continue
             first = i if first is None else first
-            if checker.support(steps[i].parts, placed | set(steps[i].parts), fixture).held:
+            if watch.verdict(steps[i].parts).held:
                 chosen = i
                 break
         if chosen is None:
@@ -458,6 +511,7 @@ def stable_order(plan: Plan, checker: StabilityChecker, fixture: str | None = No
         left.remove(chosen)
         done[chosen] = True
         placed.update(steps[chosen].parts)
+        watch.place(steps[chosen].parts)
     order = [steps[i].part for i in reversed(assembly_order)]
     if order == [s.part for s in steps]:
         return check_order(plan, checker, fixture)
