@@ -26,3 +26,19 @@ def test_interlocked_plan_exits_3_and_names_the_blockers(tmp_path, capsys):
     assert main(["plan", str(step), "--relations", str(relations), "-o", str(tmp_path / "p.json")]) == 3
     printed = capsys.readouterr().out
     assert "link_a" in printed and "link_b" in printed and "not removed" in printed
+
+
+def test_plan_reports_the_hand_hold_and_takes_up_and_fixture(tmp_path, capsys):
+    out = tmp_path / "shaft.plan.json"
+    assert main(["plan", "example:shaft_bearings", "-o", str(out)]) == 0
+    printed = " ".join(capsys.readouterr().out.split())  # the console wraps at its width
+    assert "need a hand to hold shaft" in printed and "fixture housing" in printed
+    data = json.loads(out.read_text())
+    assert data["stability"]["fixture"] == "housing" and data["stability"]["up"] == [0.0, 0.0, 1.0]
+    shaft = next(s for s in data["steps"] if s["part"] == "shaft")
+    assert shaft["support"] == "unheld" and shaft["hold"] == ["shaft"]
+    # Without gravity there is nothing to check; a bad --up or --fixture is refused clearly.
+    assert main(["plan", "example:shaft_bearings", "--up", "none", "-o", str(out)]) == 0
+    assert "stability" not in json.loads(out.read_text()) and "assembly order" not in capsys.readouterr().out
+    assert main(["plan", "example:shaft_bearings", "--fixture", "lid", "-o", str(out)]) == 2
+    assert "fixture 'lid' is not a part" in " ".join(capsys.readouterr().err.split())

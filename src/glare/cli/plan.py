@@ -78,8 +78,9 @@ def stability_line(plan: Plan) -> str | None:
     held = sorted({p for s in plan.steps for p in s.hold})
     if not held:
         return f"assembly order: every state stable under gravity (up {up}, fixture {plan.fixture})"
+    named = ", ".join(held[:8]) + (f" and {len(held) - 8} more (all in the plan file)" if len(held) > 8 else "")
     return (f"[yellow]assembly order: {len(plan.holds)} of {len(plan.steps)} steps need a hand to hold "
-            f"{', '.join(held)}[/] (up {up}, fixture {plan.fixture}; nothing else holds them)")
+            f"{named}[/] (up {up}, fixture {plan.fixture}; nothing else holds them)")
 
 
 def unremoved_table(plan: Plan) -> Table:

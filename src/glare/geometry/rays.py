@@ -13,7 +13,7 @@ geometry so that float32 keeps its precision far from the origin.
 from __future__ import annotations
 
 import numpy as np
-from embreex import rtcore_scene
+from embreex import rtcore, rtcore_scene
 from embreex.mesh_construction import TriangleMesh
 
 from ..model.assembly import Assembly
@@ -25,9 +25,21 @@ __all__ = ["GRAZING", "RayScene", "mesh_scene", "first_entries", "entering_hits"
 GRAZING = 1e-6
 
 
+_DEVICE = None
+
+
+def _device():
+    """The one embree device every scene shares. A scene made without one makes its own, with
+    its own threads, and a thousand of them (one per part of a big assembly) crash the process."""
+    global _DEVICE
+    if _DEVICE is None:
+        _DEVICE = rtcore.EmbreeDevice()
+    return _DEVICE
+
+
 def mesh_scene(vertices: np.ndarray, faces: np.ndarray, offset: np.ndarray):
     """Embree scene of one mesh, stored relative to `offset` (3,) (float32)."""
-    scene = rtcore_scene.EmbreeScene()
+    scene = rtcore_scene.EmbreeScene(_device())
     TriangleMesh(scene=scene, vertices=(np.asarray(vertices) - offset).astype(np.float32),
                  indices=np.asarray(faces, dtype=np.int32))
     return scene
@@ -50,7 +62,7 @@ class RayScene:
         # and a scene of a few parts of a big assembly costs no pass over all of them.
         self.offset = (np.min([assembly.part(n).bounds[0] for n in self.names], axis=0) if self.names
                        else assembly.bounds[0])
-        self.scene = rtcore_scene.EmbreeScene()
+        self.scene = rtcore_scene.EmbreeScene(_device())
         normals = []
         starts = [0]
         for name in self.names:
