@@ -178,7 +178,9 @@ def run(
     strict : bool
         Only the directions the relations allow: glare.plan with ``fallback=False``.
     groups : bool
-        Let parts that block each other leave as one rigid unit (glare.plan's `groups`).
+        Let parts that block each other leave as one rigid unit (glare.plan's `groups`), and
+        move each fastened module in one piece where that saves robot time on `robot`
+        (:func:`glare.planning.modules.module_moves`; the warnings say what it saved).
     up : (3,) float or None
         Against gravity, world frame: glare.plan prefers lifting along it, and the assembly
         order is checked and made stable under gravity (:mod:`glare.planning.stability`).
@@ -263,6 +265,15 @@ def run(
         planned = planner_fn(assembly, model, tolerances=tolerances, interference=interference, seed=seed,
                              n_directions=n_directions, fallback=not strict, groups=groups, up=up, world=world,
                              progress=on_removal if progress else None)
+        if groups and model is not None:
+            from .optimization import sequence_cost
+            from .planning.modules import module_moves
+
+            report_progress(0, None, "weighing module moves")
+            planned = module_moves(planned, assembly, model, world,
+                                   lambda p: sequence_cost(p, assembly=assembly, robot=robot).total_s,
+                                   up=up, tolerances=tolerances, interference=interference,
+                                   n_directions=n_directions, fallback=not strict)
     else:
         planned = planner(assembly, model, seed=seed)
     timings["plan_s"] = time.perf_counter() - t0

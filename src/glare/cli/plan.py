@@ -151,8 +151,9 @@ def _add_plan(sub) -> None:
     p.add_argument("--strict", action="store_true",
                    help="only the directions the relations allow (the paper's mode; no whole-sphere fallback)")
     p.add_argument("--groups", action="store_true",
-                   help="when no single part can leave, move parts that block each other as one unit (glare.plan/2 "
-                        "group steps; the warnings name groups that never come apart)")
+                   help="move groups as one unit (glare.plan/2 group steps): parts that block each other when no "
+                        "single part can leave, and fastened modules (screwed, press fits) where one move saves robot "
+                        "time; each comes apart in its subplan, and the warnings name what never does")
     p.add_argument("--exclude", action="append", default=[], metavar="NAME",
                    help="leave part NAME out of the plan (a design variant, a broken part); repeatable")
     p.add_argument("--up", type=_up, default=(0.0, 0.0, 1.0), metavar="X,Y,Z",

@@ -47,15 +47,15 @@ from ..geometry.rays import RayScene
 from ..geometry.sampling import surface_samples
 from ..geometry.sweep import CollisionWorld
 from ..model.assembly import Assembly
-from ..model.plan import Plan, Primitive, PrimitiveType, Step, Timings, Unremoved, direction_label
+from ..model.plan import Plan, Step, Timings, Unremoved, direction_label
 from ..model.relation import Relation, RelationalModel, RelationType
 from ..tolerances import TOLERANCES, Tolerances
-from .groups import blocking_groups, free_group_direction, group_directions
+from .groups import blocking_groups, fastened_modules, free_group_direction, group_directions, group_step
 from .primitives import removal_primitives
 from .space import RelativeSpace, relative_space
 from .visibility import cast_escape_rays, cluster_directions
 
-__all__ = ["plan"]
+__all__ = ["plan", "plan_apart"]
 
 log = logging.getLogger(__name__)
 
@@ -314,12 +314,14 @@ class _Planner:
 
     # -- group moves ------------------------------------------------------------------------
     def _group_step(self, index: int, level: int, state: set[str], names: list[str], rels) -> Step | None:
-        """A rigid move of parts that block each other (see :mod:`.groups`), or None.
+        """A rigid move of parts that block each other or are fastened together (see
+        :mod:`.groups`), or None.
 
-        The parts the tries found blocking each other come first, smallest group first;
-        the whole remainder last (it leaves as one unit: nothing else is in its way). A
-        group that leaves part of the assembly behind is then planned on its own as the
-        step's subplan; one that never comes apart is named in the plan's warnings.
+        The parts the tries found blocking each other come first, smallest group first; then
+        the modules the relations fasten, largest first; the whole remainder last (it leaves
+        as one unit: nothing else is in its way). A group that leaves part of the assembly
+        behind is then planned on its own as the step's subplan; one that never comes apart
+        is named in the plan's warnings.
         """
         t0 = time.perf_counter()
         blocked: dict[str, set[str]] = {}
@@ -327,9 +329,10 @@ class _Planner:
             if part in state:
                 blocked.setdefault(part, set()).update(b for _, found in outcome.tried for b in found)
         everything = tuple(sorted(state))
-        candidates = [g for g in blocking_groups(blocked, state) if g != everything] + [everything]
+        candidates = list(dict.fromkeys(
+            blocking_groups(blocked, state) + fastened_modules(rels, self.world.interfering, state, self.tolerances)))
         found = None
-        for group in candidates:
+        for group in candidates + [everything]:
             if group == everything:
                 found = group, (np.array([0.0, 0.0, 1.0]) if self.up is None else self.up), 0.0
                 break
@@ -341,30 +344,16 @@ class _Planner:
         if found is None:
             return None
         group, d, distance = found
-        lead = max(group, key=lambda p: (self.volume[p], p))
         subplan = None
         if group != everything:
-            inner = plan(self.assembly.subset(list(group)),
-                         RelationalModel(tuple(r for r in self.relations if set(r.parts) <= set(group)),
-                                         threaded=self.relations.threaded),
-                         tolerances=self.tolerances, interference=self.world.interference,
-                         n_directions=self.n_directions, up=self.up, max_candidates=self.max_candidates,
-                         fallback=self.fallback, groups=True)
-            if inner.success and not (len(inner.steps) == 1 and inner.steps[0].is_group):
-                subplan = inner
+            subplan = plan_apart(self.assembly, self.relations, group, tolerances=self.tolerances,
+                                 interference=self.world.interference, n_directions=self.n_directions, up=self.up,
+                                 max_candidates=self.max_candidates, fallback=self.fallback)
         if subplan is None:
             self.notes.append(f"inseparable by translation: {', '.join(group)} leave as one unit")
-        outside = [r for r in rels if lead in r.parts and r.other(lead) not in group]
         gone = [n for n in names if n not in state]
-        after = sorted({b for part in group for b in self.world.sweep(part, d, gone).blockers})
-        return Step(
-            index=index, part=lead, level=level,
-            sdof=relative_space(lead, outside, n_directions=6, tolerances=self.tolerances).sdof,
-            direction=d, distance=distance,
-            primitives=(Primitive(PrimitiveType.MOVE, direction=d, distance=distance), Primitive(PrimitiveType.PUT)),
-            after=tuple(after), position=self.assembly.part(lead).mesh.centroid,
-            parts=(lead,) + tuple(p for p in group if p != lead), subplan=subplan,
-        )
+        return group_step(self.assembly, self.world, group, d, distance, index=index, level=level, relations=rels,
+                          gone=gone, tolerances=self.tolerances, subplan=subplan)
 
     def _cost(self, part: str, own: list[Relation]) -> int:
         """Connection cost of `part`'s sdof under the relations `own` it still has; it changes
@@ -502,3 +491,15 @@ def plan(
     timings = Timings(total_s=total, raycast_s=t["raycast_s"], directions_s=t["directions_s"],
                       collision_s=t["collision_s"], symbolic_s=t["symbolic_s"], relations_s=relations_s)
     return replace(result, timings=timings, seed=int(seed))
+
+
+def plan_apart(assembly: Assembly, relations: RelationalModel, group, **options) -> Plan | None:
+    """How `group` comes apart on its own, once out of `assembly`: its plan with group moves
+    (`options` as :func:`plan`'s), or None when it does not (it stays one unit)."""
+    group = list(group)
+    inner = plan(assembly.subset(group),
+                 RelationalModel(tuple(r for r in relations if set(r.parts) <= set(group)), threaded=relations.threaded),
+                 groups=True, **options)
+    if inner.success and not (len(inner.steps) == 1 and inner.steps[0].is_group):
+        return inner
+    return None
