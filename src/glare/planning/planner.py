@@ -329,8 +329,8 @@ class _Planner:
             if part in state:
                 blocked.setdefault(part, set()).update(b for _, found in outcome.tried for b in found)
         everything = tuple(sorted(state))
-        candidates = list(dict.fromkeys(
-            blocking_groups(blocked, state) + fastened_modules(rels, self.world.interfering, state, self.tolerances)))
+        candidates = [g for g in dict.fromkeys(blocking_groups(blocked, state) + fastened_modules(
+            rels, self.world.interfering, state, self.tolerances)) if g != everything]
         found = None
         for group in candidates + [everything]:
             if group == everything:
