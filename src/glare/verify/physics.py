@@ -30,8 +30,8 @@ at most 5 % more material than the part.
 
 Contact model
 -------------
-Parts touch exactly at rest (distance 0). In mujoco 3.14 a contact pushes within the geoms'
-summed ``margin`` and is *detected* up to ``margin + gap`` (a margin lifts a resting box by
+Parts touch exactly at rest (distance 0). In mujoco (3.14 and 4.0) a contact pushes within the
+geoms' summed ``margin`` and is *detected* up to ``margin + gap`` (a margin lifts a resting box by
 the sum of both margins: 0.2 mm for 0.1 mm each, measured), so the margin is 0 and a gap of
 0.1 mm (``_GAP_M``) makes sure faces touching at distance 0 have their contacts from the first
 step. Contacts are stiff (``_SOLREF``: 4 ms time constant, critically damped, with
@@ -245,11 +245,11 @@ def _import_mujoco():
     except ImportError as error:
         raise MissingDependencyError(f"glare.verify.physics.settle needs mujoco: {hint}") from error
     try:
-        import mujoco._specs  # noqa: F401  (absent from the 108 KB mujoco 4.0.0 wheel on PyPI)
+        import mujoco._specs  # noqa: F401  (absent where the mujoco 4.0 meta package lacks mujoco-core)
     except ImportError as error:
         raise MissingDependencyError(
             f"mujoco {getattr(mujoco, '__version__', '?')} is installed without its compiled modules "
-            f"(import mujoco._specs failed: {error}); {hint} installs the pinned mujoco 3.14.0"
+            f"(import mujoco._specs failed: {error}); {hint} installs the pinned mujoco-core 4.0.0"
         ) from error
     return mujoco
 
