@@ -266,14 +266,10 @@ def run(
                              n_directions=n_directions, fallback=not strict, groups=groups, up=up, world=world,
                              progress=on_removal if progress else None)
         if groups and model is not None:
-            from .optimization import sequence_cost
-            from .planning.modules import module_moves
-
-            report_progress(0, None, "weighing module moves")
-            planned = module_moves(planned, assembly, model, world,
-                                   lambda p: sequence_cost(p, assembly=assembly, robot=robot).total_s,
-                                   up=up, tolerances=tolerances, interference=interference,
-                                   n_directions=n_directions, fallback=not strict)
+            planned = _with_module_moves(planned, assembly, model, world, robot=robot, up=up, fixture=fixture,
+                                         tolerances=tolerances, interference=interference,
+                                         n_directions=n_directions, fallback=not strict,
+                                         report_progress=report_progress)
     else:
         planned = planner(assembly, model, seed=seed)
     timings["plan_s"] = time.perf_counter() - t0
@@ -331,6 +327,32 @@ def run(
 
     return Result(assembly, model, planned, stabilized, optimized, validation, index, timings,
                   tuple(getattr(planned, "warnings", assembly.warnings)))
+
+
+def _with_module_moves(planned, assembly, model, world, *, robot, up, fixture, tolerances, interference,
+                       report_progress, **options):
+    """`planned` with the module moves that save robot time and, under gravity, leave no
+    more states of the assembly order needing a hand (:func:`glare.planning.modules.module_moves`)."""
+    from .optimization import sequence_cost
+    from .planning.modules import module_moves
+
+    report_progress(0, None, "weighing module moves")
+    admissible = None
+    if up is not None:
+        from .planning.stability import StabilityChecker, stable_order
+
+        checker = StabilityChecker(assembly, model, up=up, interfering=planned.interfering, tolerances=tolerances,
+                                   interference=interference, world=world)
+
+        def holds(plan) -> int:
+            return sum(bool(s.hold) for s in stable_order(plan, checker, fixture).steps)
+
+        def admissible(candidate, current) -> bool:
+            return holds(candidate) <= holds(current)
+
+    return module_moves(planned, assembly, model, world,
+                        lambda p: sequence_cost(p, assembly=assembly, robot=robot).total_s, up=up,
+                        tolerances=tolerances, admissible=admissible, interference=interference, **options)
 
 
 def _quiet(done: int, total: int | None, label: str) -> None:

@@ -58,3 +58,15 @@ def test_pairs_overlapping_at_rest_keep_their_plan_order():
     steps[2] = Step(2, "plate", 0, "free", (0, 0, 1), 1.0, after=("cap",))
     before, _ = precedence_matrix(steps, interfering=[("plate", "screw")])
     assert before[0, 2] and before[1, 2] and not before[0, 1]
+
+
+def test_a_press_fit_inside_one_group_step_keeps_the_after_rule(caplog):
+    # A module (a bearing pressed into its housing) leaves in one step; the pair's "plan
+    # order" is that one step, which is no order at all, so the after records still hold.
+    steps = [Step(0, "housing", 0, "free", (0, 0, 1), 1.0, parts=("housing", "bearing")),
+             Step(1, "cover", 1, "free", (0, 0, 1), 1.0, after=("housing",)),
+             Step(2, "base", 2, "free", (0, 0, 1), 1.0)]
+    with caplog.at_level(logging.WARNING):
+        before, rule = precedence_matrix(steps, interfering=[("bearing", "housing")])
+    assert rule == AFTER and "inconsistent" not in caplog.text
+    assert before[0, 1] and not before[0, 2] and not before[1, 2]

@@ -111,7 +111,7 @@ def precedence_matrix(steps: Sequence[Step], interfering: Sequence[tuple[str, st
                     before[a, b] = True
         for pair in interfering:
             i, j = sorted(index.get(p, -1) for p in pair)
-            if i >= 0:
+            if 0 <= i < j:  # a pair inside one group step leaves together: no order to keep
                 before[i, j] = True
         broken = np.argwhere(np.tril(before))
         if not len(broken):

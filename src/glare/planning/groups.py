@@ -121,8 +121,15 @@ def free_group_direction(world: CollisionWorld, group, others, directions: np.nd
         shadow (units).
     """
     others = [n for n in others if n not in set(group)]
+    # The member that blocked the last direction is tried first: neighbouring directions are
+    # mostly blocked by the same member, and a big group has many that are never in the way.
+    members = list(group)
     for d in directions:
-        if all(world.sweep(part, d, others, stop_at_first=True).free for part in group):
+        for k, part in enumerate(members):
+            if not world.sweep(part, d, others, stop_at_first=True).free:
+                members.insert(0, members.pop(k))
+                break
+        else:
             return d, max(world.clear_distance(part, d, others) for part in group)
     return None
 

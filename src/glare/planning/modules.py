@@ -25,8 +25,9 @@ from ..model.assembly import Assembly
 from ..model.plan import Plan, PrimitiveType, Step
 from ..model.relation import RelationalModel
 from ..tolerances import TOLERANCES, Tolerances
-from .groups import fastened_modules, free_group_direction, group_directions, group_step
+from .groups import fastened_modules, free_group_direction, group_step
 from .planner import plan_apart
+from .space import WORLD_AXES
 
 __all__ = ["module_moves"]
 
@@ -63,24 +64,25 @@ def _with_module(plan: Plan, assembly: Assembly, relations: RelationalModel, wor
     if len(own) < 2:
         return None  # one step moves the whole module already
     rest = [s for s in steps if not inside & set(s.parts)]
+    # A module leaves the way one of its parts did, or up, or along an axis: the sphere
+    # lattice of a stuck round is not needed where every part could leave on its own.
+    lift = [] if up is None else [np.asarray(up, dtype=np.float64)]
+    directions = np.unique(np.round(np.vstack(lift + [WORLD_AXES] + [s.vector for s in own]), 12), axis=0)
+    directions = directions[np.argsort(-(directions @ (lift[0] if lift else np.zeros(3))), kind="stable")]
+    rechecked: dict[int, Step | None] = {}  # a step's state does not depend on the round tried
     for level in sorted({s.level for s in steps if own[0].level <= s.level <= own[-1].level}):
-        # Rounds from the module's first on: each of their steps must also pass the module.
-        changed, ok = {}, True
-        for i, s in enumerate(rest):
-            if s.level < own[0].level or s.level > level:
-                continue
-            gone = [p for t in rest if t.level < s.level for p in t.parts]
-            moved = _moved_later(s, world, set(plan.parts) - set(gone), gone)
-            if moved is None:
-                ok = False
-                break
-            changed[i] = moved
-        if not ok:
-            continue
         gone = [p for t in rest if t.level < level for p in t.parts]
         state = set(plan.parts) - set(gone)
-        leaves = free_group_direction(world, tuple(module), state, group_directions(up))
+        leaves = free_group_direction(world, tuple(module), state, directions)
         if leaves is None:
+            continue
+        # The rounds from the module's first to this one: each of their steps must also
+        # pass the module, now still in place.
+        for i, s in enumerate(rest):
+            if own[0].level <= s.level <= level and i not in rechecked:
+                before = [p for t in rest if t.level < s.level for p in t.parts]
+                rechecked[i] = _moved_later(s, world, set(plan.parts) - set(before), before)
+        if any(rechecked[i] is None for i, s in enumerate(rest) if own[0].level <= s.level <= level):
             continue
         subplan = plan_apart(assembly, relations, module, tolerances=tolerances, up=up, **options)
         if subplan is None:
@@ -89,7 +91,7 @@ def _with_module(plan: Plan, assembly: Assembly, relations: RelationalModel, wor
         in_place = [r for r in relations if set(r.parts) <= state]
         unit = group_step(assembly, world, module, direction, distance, index=0, level=level, relations=in_place,
                           gone=gone, tolerances=tolerances, subplan=subplan)
-        kept = [changed.get(i, s) for i, s in enumerate(rest)]
+        kept = [rechecked[i] if own[0].level <= s.level <= level else s for i, s in enumerate(rest)]
         at = next((i for i, s in enumerate(kept) if s.level >= level), len(kept))
         ordered = kept[:at] + [unit] + kept[at:]
         return replace(plan, steps=tuple(replace(s, index=i) for i, s in enumerate(ordered)))
@@ -98,7 +100,7 @@ def _with_module(plan: Plan, assembly: Assembly, relations: RelationalModel, wor
 
 def module_moves(plan: Plan, assembly: Assembly, relations: RelationalModel, world: CollisionWorld,
                  cost: Callable[[Plan], float], *, up=(0.0, 0.0, 1.0), tolerances: Tolerances = TOLERANCES,
-                 **options) -> Plan:
+                 admissible: Callable[[Plan, Plan], bool] | None = None, **options) -> Plan:
     """`plan` with each module that can leave in one piece moved so, where `cost` says it pays.
 
     Parameters
@@ -116,6 +118,10 @@ def module_moves(plan: Plan, assembly: Assembly, relations: RelationalModel, wor
     up : (3,) float or None
         Preferred lifting direction, as :func:`glare.plan`'s.
     tolerances : Tolerances
+    admissible : callable or None
+        ``admissible(candidate, current) -> bool``: a further test a plan with one more
+        module move must pass against the plan it would replace (:func:`glare.run`: no
+        more states of the assembly order needing a hand).
     **options
         :func:`glare.plan` options for the modules' subplans (``interference``,
         ``n_directions``, ``max_candidates``, ``fallback``).
@@ -139,7 +145,7 @@ def module_moves(plan: Plan, assembly: Assembly, relations: RelationalModel, wor
             continue
         best_s = cost(best) if best_s is None else best_s
         candidate_s = cost(candidate)
-        if candidate_s < best_s:
+        if candidate_s < best_s and (admissible is None or admissible(candidate, best)):
             notes.append(f"module {', '.join(module)} leaves as one unit: {candidate_s:.1f} s of robot time "
                          f"instead of {best_s:.1f} s")
             best, best_s = candidate, candidate_s
