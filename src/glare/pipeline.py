@@ -265,11 +265,6 @@ def run(
         planned = planner_fn(assembly, model, tolerances=tolerances, interference=interference, seed=seed,
                              n_directions=n_directions, fallback=not strict, groups=groups, up=up, world=world,
                              progress=on_removal if progress else None)
-        if groups and model is not None:
-            planned = _with_module_moves(planned, assembly, model, world, robot=robot, up=up, fixture=fixture,
-                                         tolerances=tolerances, interference=interference,
-                                         n_directions=n_directions, fallback=not strict,
-                                         report_progress=report_progress)
     else:
         planned = planner(assembly, model, seed=seed)
     timings["plan_s"] = time.perf_counter() - t0
@@ -280,18 +275,31 @@ def run(
     checker = stabilized = None
     if up is not None:
         from .model.relation import RelationalModel
-        from .planning.stability import StabilityChecker, check_order, stable_order
+        from .planning.stability import StabilityChecker
 
         report_progress(0, None, "checking stability")
         t0 = time.perf_counter()
         checker = StabilityChecker(assembly, model if model is not None else RelationalModel(), up=up,
                                    interfering=planned.interfering, tolerances=tolerances, interference=interference,
                                    world=world)
+        timings["stability_s"] = time.perf_counter() - t0
+
+    if groups and planner is None and model is not None:
+        t0 = time.perf_counter()
+        planned = _with_module_moves(planned, assembly, model, world, checker, robot=robot, fixture=fixture,
+                                     up=up, tolerances=tolerances, interference=interference,
+                                     n_directions=n_directions, fallback=not strict, report_progress=report_progress)
+        timings["plan_s"] += time.perf_counter() - t0
+
+    if checker is not None:
+        from .planning.stability import check_order, stable_order
+
+        t0 = time.perf_counter()
         stable = stable_order(planned, checker, fixture)
         planned = check_order(planned, checker, fixture)
         if [s.part for s in stable.steps] != [s.part for s in planned.steps]:
             stabilized = stable
-        timings["stability_s"] = time.perf_counter() - t0
+        timings["stability_s"] += time.perf_counter() - t0
     ordered = planned if stabilized is None else stabilized
 
     optimized = None
@@ -329,20 +337,18 @@ def run(
                   tuple(getattr(planned, "warnings", assembly.warnings)))
 
 
-def _with_module_moves(planned, assembly, model, world, *, robot, up, fixture, tolerances, interference,
+def _with_module_moves(planned, assembly, model, world, checker, *, robot, fixture, up, tolerances, interference,
                        report_progress, **options):
-    """`planned` with the module moves that save robot time and, under gravity, leave no
-    more states of the assembly order needing a hand (:func:`glare.planning.modules.module_moves`)."""
+    """`planned` with the module moves that save robot time and, under gravity (a stability
+    `checker`), leave no more states of the assembly order needing a hand
+    (:func:`glare.planning.modules.module_moves`)."""
     from .optimization import sequence_cost
     from .planning.modules import module_moves
 
     report_progress(0, None, "weighing module moves")
     admissible = None
-    if up is not None:
-        from .planning.stability import StabilityChecker, stable_order
-
-        checker = StabilityChecker(assembly, model, up=up, interfering=planned.interfering, tolerances=tolerances,
-                                   interference=interference, world=world)
+    if checker is not None:
+        from .planning.stability import stable_order
 
         def holds(plan) -> int:
             return sum(bool(s.hold) for s in stable_order(plan, checker, fixture).steps)
