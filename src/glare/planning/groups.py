@@ -58,7 +58,11 @@ def blocking_groups(blocked_by: dict[str, set[str]], state: set[str]) -> list[tu
 def _fastens(relation: Relation, tolerances: Tolerances) -> bool:
     """Whether `relation` holds its two parts together: a thread, or a fit whose gap is
     within the ISO 2768 deviation of its diameter (drawn at nominal size: a press or
-    transition fit, not a clearance hole)."""
+    transition fit, not a clearance hole).
+
+    Wider than the stability rule's fastening (:class:`.stability.StabilityChecker`: threads
+    and overlaps at rest only): a fit drawn without clearance says the parts belong
+    together, but nothing in the geometry says it would grip a part against gravity."""
     if relation.type is RelationType.SCREWED:
         return True
     if relation.type is not RelationType.CONCENTRIC:
