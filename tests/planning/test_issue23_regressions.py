@@ -14,6 +14,7 @@ issue asks for; both plans were complete here before and after this branch.
 """
 
 import numpy as np
+import trimesh
 import pytest
 from build123d import Align, Box, Cylinder, Pos
 
@@ -92,3 +93,37 @@ def test_metre_m3x30_screws_are_twisted_out_along_their_own_axes(tmp_path):
         assert [p.type.value for p in step.primitives][:2] == ["twist", "pull"]
         assert not step.blocked_by, step.blocked_by  # the first direction tried, its axis, was free
     assert result.valid
+
+
+def test_a_stuck_part_is_swept_along_its_own_axis_where_no_ray_escapes(monkeypatch):
+    """A pin shut in a cavity whose axis lies along no world axis: no ray escapes and its
+    relations allow no translation, so only the whole-sphere round can try it; that round
+    must sweep both ways along the pin's axis (how a screw of a rotated assembly leaves).
+    The axis comes from the part's own directions (its end faces' normals and the cross
+    products of its side faces'), which that round sweeps whatever the rays say."""
+    from glare.geometry.sweep import CollisionWorld
+    from glare.model import Assembly, Part, Relation, RelationalModel
+
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    turn = trimesh.geometry.align_vectors([0, 0, 1], axis)
+    pin = trimesh.creation.cylinder(radius=2.0, height=20, sections=32)
+    cavity = trimesh.creation.cylinder(radius=2.0, height=20, sections=32)
+    box = trimesh.creation.box(extents=(40, 40, 40)).difference(cavity, engine="manifold")
+    for mesh in (pin, box):
+        mesh.apply_transform(turn)
+    assembly = Assembly("shut", (Part("box", box.vertices, box.faces), Part("pin", pin.vertices, pin.faces)))
+    ends = [Relation("congruent", ("pin", "box"), s * 10 * axis, -s * axis) for s in (1, -1)]
+    relations = RelationalModel((Relation("concentric", ("pin", "box"), (0, 0, 0), axis), *ends))
+    swept = []
+    sweep = CollisionWorld.sweep
+
+    def spy(self, part, direction, obstacles, **kw):
+        if part == "pin":
+            swept.append(np.asarray(direction, float))
+        return sweep(self, part, direction, obstacles, **kw)
+
+    monkeypatch.setattr(CollisionWorld, "sweep", spy)
+    plan = glare.plan(assembly, relations)
+    assert not plan.success  # shut in: nothing can leave
+    for way in (axis, -axis):
+        assert any(np.allclose(d, way, atol=1e-9) for d in swept), f"{way} never swept"
