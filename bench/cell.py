@@ -6,7 +6,7 @@ motions take, and does MuJoCo replay the program cleanly?
     python bench/cell.py --results --only pen stack   # the assemblies whose name has one of these
     python bench/cell.py --picture docs/cell_replay.png   # the README's picture (example:stack)
 
-Each assembly is planned by ``glare.run(..., cell=default_layout(), optimize=True, groups=True)``
+Each assembly is planned by ``glare.run(..., RunOptions(cell=default_layout(), optimize=True, groups=True))``
 (as ``glare plan --cell`` plans: group moves on) with the
 shipped cell file (``glare/optimization/robot.toml``: a Panda 450 mm beside the bottom centre
 of the assembly's bounds, facing its long side, the put-down table to its left), which plans grasps, optimises the
@@ -66,7 +66,8 @@ def _measure(name: str, source) -> dict:
     row: dict = {"assembly": name}
     t0 = time.perf_counter()
     try:
-        result = glare.run(source, cell=default_layout(), optimize=True, groups=True, validate=False)
+        options = glare.RunOptions(cell=default_layout(), optimize=True, groups=True, validate=False)
+        result = glare.run(source, options)
     except GlareError as exc:
         row.update(status="refused", reason=str(exc), run_s=time.perf_counter() - t0)
         return row
@@ -111,7 +112,7 @@ def _picture(path: str) -> None:
     from glare.report.replay import replay_frames
     from glare.verify.physics import replay
 
-    result = glare.run("example:stack", cell=default_layout(), optimize=True, validate=False)
+    result = glare.run("example:stack", glare.RunOptions(cell=default_layout(), optimize=True, validate=False))
     report = replay(result.assembly, result.task, keep_frames=6)
     frames = replay_frames(result.assembly, report, width=400, height=300)
     Image.fromarray(np.vstack([np.hstack(frames[1:3]), np.hstack(frames[3:5])])).save(path)

@@ -38,9 +38,9 @@ def _measure(name: str, assembly, relations) -> tuple[dict, object]:
     import glare
 
     row = {"assembly": name, "parts": len(assembly)}
-    bare = glare.run(assembly, relations=relations, grasps=False, validate=False)
+    bare = glare.run(assembly, glare.RunOptions(grasps=False, validate=False), relations=relations)
     t0 = time.perf_counter()
-    held = glare.run(assembly, relations=relations, validate=True)
+    held = glare.run(assembly, glare.RunOptions(validate=True), relations=relations)
     row["run_s"] = time.perf_counter() - t0
     plan = held.final
     row["bare_plan_s"], row["plan_s"] = bare.timings["plan_s"], held.timings["plan_s"]
@@ -134,7 +134,7 @@ def _picture(path: str) -> None:
 
     from glare.report.pictures import render_step
 
-    result = glare.run("example:shaft_bearings", validate=False)
+    result = glare.run("example:shaft_bearings", glare.RunOptions(validate=False))
     plan = result.final
     k = next((i for i, s in enumerate(plan.steps) if s.grasp is not None and s.grasp.kind == "parallel"), 0)
     Image.fromarray(render_step(result.assembly, plan, k, width=640, height=420)).save(path)

@@ -117,7 +117,8 @@ def _modules(quick: bool):
         row = {"assembly": name, "parts": len(assembly), "modules": len(truth)}
         for mode, groups in (("single", False), ("groups", True)):
             t0 = time.perf_counter()
-            result = glare.run(assembly, relations=relations, groups=groups, modules=groups, optimize=True)
+            options = glare.RunOptions(groups=groups, modules=groups, optimize=True)
+            result = glare.run(assembly, options, relations=relations)
             row[f"{mode}_s"] = time.perf_counter() - t0
             final = result.final
             row[f"{mode}_valid"] = bool(final.success and result.validation is not None and result.validation.valid)

@@ -106,13 +106,13 @@ def _segmenter(model):
 
 
 def _verdict(assembly, relations, *, fallback: bool, seed: int, interference: float) -> dict:
-    from glare import run
+    from glare import RunOptions, run
 
     t0 = time.perf_counter()
     try:
         # A partial plan fails whatever the validator says: not validated, to save time.
-        result = run(assembly, relations=relations, strict=not fallback, seed=seed, interference=interference,
-                     validate_partial=False)
+        result = run(assembly, RunOptions(strict=not fallback, seed=seed, interference=interference,
+                                          validate_partial=False), relations=relations)
     except Exception as exc:  # noqa: BLE001 - a planner crash is a failed case, recorded with its reason
         return {"success": False, "removed": 0, "valid": None, "reason": f"{type(exc).__name__}: {exc}",
                 "plan_s": time.perf_counter() - t0}

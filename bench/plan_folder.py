@@ -45,7 +45,7 @@ def _one(target: str, relations: str, seed: int) -> dict:
     """Plan and validate one assembly in this process (:func:`glare.run`); return the measurements."""
     from functools import partial
 
-    from glare import examples, run, validate
+    from glare import RunOptions, examples, run, validate
     from glare.io import step  # noqa: F401 - OpenCascade's import is not reading time
 
     if target.startswith("example:"):
@@ -58,7 +58,7 @@ def _one(target: str, relations: str, seed: int) -> dict:
         source = examples.truth(name)
     else:
         source = "none" if relations == "none" else None  # None: plan() extracts them and times it
-    result = run(target, relations=source, seed=seed, validator=partial(validate, seed=seed))
+    result = run(target, RunOptions(seed=seed), relations=source, validator=partial(validate, seed=seed))
     assembly, planned, report, times = result.assembly, result.plan, result.validation, result.timings
     t = planned.timings
     return {

@@ -5,7 +5,7 @@
     python bench/stability.py --picture docs/held_step.png   # the README's picture (example:shaft_bearings)
 
 Each generated assembly is planned with its true relations and group moves
-(``glare.run(..., groups=True, modules=True, up=(0, 0, 1))``, which orders the result for stability) and
+(``glare.run(..., RunOptions(groups=True, modules=True, up=(0, 0, 1)))``, which orders the result for stability) and
 its assembly order judged three ways by the rule of :mod:`glare.planning.stability`:
 
 - the planner's own order, reversed (what every earlier version produced);
@@ -38,7 +38,8 @@ def _judge(folder, name) -> dict:
     truth = json.loads((folder / name / "truth.json").read_text())
     up = tuple(truth.get("up", (0.0, 0.0, 1.0)))
     t0 = time.perf_counter()
-    result = glare.run(assembly, relations=relations, groups=True, modules=True, up=up, optimize=True, validate=True)
+    options = glare.RunOptions(groups=True, modules=True, up=up, optimize=True, validate=True)
+    result = glare.run(assembly, options, relations=relations)
     seconds = time.perf_counter() - t0
     stable = result.stabilized or result.plan
     final = result.final
@@ -68,7 +69,7 @@ def main() -> None:
         import glare
         from glare.report.pictures import render_hold
 
-        result = glare.run("example:shaft_bearings", optimize=True, validate=False)
+        result = glare.run("example:shaft_bearings", glare.RunOptions(optimize=True, validate=False))
         final = result.final
         step = next(s for s in reversed(final.steps) if s.hold)
         Image.fromarray(render_hold(result.assembly, final, step, width=640, height=420)).save(args.picture)

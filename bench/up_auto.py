@@ -40,7 +40,8 @@ def _compare(name: str, assembly, relations, seed: int) -> dict:
     row = {"assembly": name, "parts": len(assembly)}
     for label, up in (("z", (0.0, 0.0, 1.0)), ("auto", "auto")):
         t0 = time.perf_counter()
-        result = glare.run(assembly, relations=relations, groups=True, up=up, seed=seed, validate=False)
+        options = glare.RunOptions(groups=True, up=up, seed=seed, validate=False)
+        result = glare.run(assembly, options, relations=relations)
         final = result.final
         row[f"{label}_removed"] = sum(len(s.parts) for s in final.steps)
         row[f"{label}_holds"] = len(final.holds)

@@ -51,8 +51,8 @@ def test_mesh_input_never_imports_opencascade(tmp_path):
 
 def test_built_in_examples_need_no_build123d():
     # build123d is the dev extra: the examples are prebuilt under glare/examples/data.
-    code = ("from glare import examples, run\nfor name in examples.names():\n    examples.load(name)\n"
-            "    examples.truth(name)\nassert run('example:stack', optimize=True).success")
+    code = ("from glare import RunOptions, examples, run\nfor name in examples.names():\n    examples.load(name)\n"
+            "    examples.truth(name)\nassert run('example:stack', RunOptions(optimize=True)).success")
     assert _loaded_after(code, ["build123d"]) == []
 
 

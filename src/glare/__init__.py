@@ -6,7 +6,7 @@
 >>> plan = glare.plan(assembly, relations)               # doctest: +SKIP
 >>> glare.validate(assembly, plan).valid                 # doctest: +SKIP
 True
->>> glare.run("example:bolted_plate").report.valid       # doctest: +SKIP
+>>> glare.run("example:bolted_plate").valid             # doctest: +SKIP
 True
 
 Every public name is imported on first use (module ``__getattr__``), so ``import glare``
@@ -40,6 +40,7 @@ _LAZY = {
     "optimize": "glare.optimization",
     "validate": "glare.verify",
     "run": "glare.pipeline",
+    "RunOptions": "glare.pipeline",
     "Result": "glare.pipeline",
 }
 

@@ -7,8 +7,8 @@ learned relations).
 
 Examples
 --------
->>> from glare.pipeline import run
->>> result = run("example:stack", optimize=True)
+>>> from glare.pipeline import RunOptions, run
+>>> result = run("example:stack", RunOptions(optimize=True))
 >>> result.success, [s.part for s in result.final.steps]
 (True, ['top', 'middle', 'bottom'])
 >>> sorted(result.timings)
@@ -39,7 +39,7 @@ if TYPE_CHECKING:
     from .model.task import Task
     from .optimization import Robot
 
-__all__ = ["run", "Result", "RelationsSource", "exclude_parts"]
+__all__ = ["run", "RunOptions", "Result", "RelationsSource", "exclude_parts"]
 
 #: glare.plan's lattice size, the default of :func:`run`'s `n_directions`.
 _N_DIRECTIONS = 200
@@ -160,51 +160,14 @@ def exclude_parts(assembly: Assembly, names: Sequence[str]) -> Assembly:
     return assembly.subset(kept)
 
 
-def run(
-    source,
-    *,
-    relations: RelationsSource | str | os.PathLike | RelationalModel | None = RelationsSource.EXTRACT,
-    tolerances: Tolerances = TOLERANCES,
-    exclude: Sequence[str] = (),
-    strict: bool = False,
-    groups: bool = False,
-    modules: bool = False,
-    up: Sequence[float] | str | None = _PLUS_Z,
-    fixture: str | None = None,
-    interference: float = 0.0,
-    n_directions: int = _N_DIRECTIONS,
-    seed: int = 0,
-    planner: Callable | None = None,
-    optimize: bool = False,
-    robot: Robot | None = None,
-    grasps: bool = True,
-    method: str = "auto",
-    cell: CellLayout | None = None,
-    task_order: str = "assembly",
-    grasp_candidates: GraspSource | None = None,
-    validate: bool = True,
-    validate_partial: bool = True,
-    validator: Callable | None = None,
-    report: str | os.PathLike | None = None,
-    progress: Callable[[int, int | None, str], None] | None = None,
-) -> Result:
-    """Load an assembly, take or compute its relations, plan, optimise, validate and report.
+@dataclass(frozen=True, slots=True)
+class RunOptions:
+    """What :func:`run` does at each stage: ``glare plan``'s flags, as one frozen value.
 
-    Parameters
+    Attributes
     ----------
-    source : path, str or Assembly
-        What :func:`glare.load_assembly` reads (a STEP file, a folder, ``example:NAME``),
-        or an assembly already in memory (then no ``load_s``).
-    relations : RelationsSource, str, path, RelationalModel or None
-        ``"extract"`` (default), ``"learned"``, ``"hybrid"`` or ``"none"`` (see :class:`RelationsSource`);
-        a :class:`~pathlib.Path` to a ``glare.relations/1`` file, read against the whole
-        assembly and then without the excluded parts; a model in memory, used as given; or
-        None, handed to the planner as is (glare.plan then extracts them itself and times
-        them in its ``timings.relations_s``; another planner decides).
     tolerances : Tolerances
         For relation extraction and glare's planner.
-    exclude : sequence of str
-        Parts left out of the plan (``glare plan --exclude``).
     strict : bool
         Only the directions the relations allow: glare.plan with ``fallback=False``.
     groups : bool
@@ -230,20 +193,17 @@ def run(
         glare.plan's sphere lattice size per relative space.
     seed : int
         Seeds the planner.
-    planner : callable or None
-        ``planner(assembly, relations, seed=seed) -> Plan`` instead of :func:`glare.plan`;
-        `strict`, `interference` and `n_directions` are glare.plan's and cannot go with it.
-    optimize : bool
-        Reorder a plan that has steps with :func:`glare.optimize` (`robot`, `method`).
-    robot : Robot or None
-        Cost model for the optimiser, and the cell whose hands grasp the parts
-        (``robot.cell``); None for the shipped ``robot.toml``.
     grasps : bool
         Plan a grasp for every step with glare.plan (:mod:`glare.cell.grasps`): a part waits
         until the hand can hold it, and ``Plan.executable`` says whether every step has a
         grasp. False plans without (``glare plan --no-grasps``).
+    optimize : bool
+        Reorder a plan that has steps with :func:`glare.optimize` (`robot`, `method`).
     method : str
         The optimiser's method: ``auto``, ``exact``, ``heuristic`` or ``nn``.
+    robot : Robot or None
+        Cost model for the optimiser, and the cell whose hands grasp the parts
+        (``robot.cell``); None for the shipped ``robot.toml``.
     cell : CellLayout or None
         The arm, put-down table and fixture (:func:`glare.cell.layout.load_layout`): check
         every step's reach and build the robot program of the final order
@@ -251,15 +211,93 @@ def run(
         needs a complete plan with grasps.
     task_order : str
         ``assembly`` (default) or ``disassembly``: which way the task runs.
-    grasp_candidates : GraspSource or None
-        Ranked feasible grasps per step (hand clear of the parts in place), tried in turn when
-        a step's own grasp is out of the arm's reach; None with `grasps`: every grasp of the
-        grasp planner whose hand is clear (:meth:`glare.cell.grasps.Holder.feasible`).
     validate : bool
         Check the final plan with the validator.
     validate_partial : bool
         Also check a plan that leaves parts in place (False saves the time where only
         complete plans count).
+
+    Raises
+    ------
+    InputError
+        For an `up` string other than ``"auto"``, a `task_order` other than the two, or a
+        lattice of fewer than one direction.
+    """
+
+    tolerances: Tolerances = TOLERANCES
+    strict: bool = False
+    groups: bool = False
+    modules: bool = False
+    up: Sequence[float] | str | None = _PLUS_Z
+    fixture: str | None = None
+    interference: float = 0.0
+    n_directions: int = _N_DIRECTIONS
+    seed: int = 0
+    grasps: bool = True
+    optimize: bool = False
+    method: str = "auto"
+    robot: Robot | None = None
+    cell: CellLayout | None = None
+    task_order: str = "assembly"
+    validate: bool = True
+    validate_partial: bool = True
+
+    def __post_init__(self) -> None:
+        if isinstance(self.up, str) and self.up != "auto":
+            raise InputError(f"up must be a 3-vector, None or 'auto', got {self.up!r}")
+        if self.task_order not in ("assembly", "disassembly"):
+            raise InputError(f"task_order must be 'assembly' or 'disassembly', got {self.task_order!r}")
+        if int(self.n_directions) < 1:
+            raise InputError(f"n_directions must be at least 1, got {self.n_directions}")
+
+    @property
+    def planner_options(self) -> bool:
+        """Whether any option only glare.plan understands differs from its default."""
+        return bool(self.strict or self.groups or self.modules or self.interference
+                    or self.n_directions != _N_DIRECTIONS)
+
+
+#: :func:`run`'s options when none are given.
+DEFAULTS = RunOptions()
+
+
+def run(
+    source,
+    options: RunOptions = DEFAULTS,
+    *,
+    relations: RelationsSource | str | os.PathLike | RelationalModel | None = RelationsSource.EXTRACT,
+    exclude: Sequence[str] = (),
+    planner: Callable | None = None,
+    grasp_candidates: GraspSource | None = None,
+    validator: Callable | None = None,
+    report: str | os.PathLike | None = None,
+    progress: Callable[[int, int | None, str], None] | None = None,
+) -> Result:
+    """Load an assembly, take or compute its relations, plan, optimise, validate and report.
+
+    Parameters
+    ----------
+    source : path, str or Assembly
+        What :func:`glare.load_assembly` reads (a STEP file, a folder, ``example:NAME``),
+        or an assembly already in memory (then no ``load_s``).
+    options : RunOptions
+        What each stage does (:class:`RunOptions`; ``RunOptions(optimize=True)``).
+    relations : RelationsSource, str, path, RelationalModel or None
+        ``"extract"`` (default), ``"learned"``, ``"hybrid"`` or ``"none"`` (see :class:`RelationsSource`);
+        a :class:`~pathlib.Path` to a ``glare.relations/1`` file, read against the whole
+        assembly and then without the excluded parts; a model in memory, used as given; or
+        None, handed to the planner as is (glare.plan then extracts them itself and times
+        them in its ``timings.relations_s``; another planner decides).
+    exclude : sequence of str
+        Parts left out of the plan (``glare plan --exclude``).
+    planner : callable or None
+        ``planner(assembly, relations, seed=seed) -> Plan`` instead of :func:`glare.plan`;
+        the options `strict`, `groups`, `modules`, `interference` and `n_directions` are
+        glare.plan's and cannot go with it.
+    grasp_candidates : GraspSource or None
+        Ranked feasible grasps per step (hand clear of the parts in place), tried in turn when
+        a step's own grasp is out of the arm's reach; None with `grasps`: every grasp of the
+        grasp planner whose hand is clear (:meth:`glare.cell.grasps.Holder.feasible`).
     validator : callable or None
         ``validator(assembly, plan) -> report with .valid`` instead of
         :func:`glare.verify.validate` at its defaults.
@@ -281,10 +319,14 @@ def run(
         options given with another `planner`; and whatever the stages raise (bad files,
         unknown parts), unchanged.
     """
-    if planner is not None and (strict or groups or modules or interference or n_directions != _N_DIRECTIONS):
+    if not isinstance(options, RunOptions):
+        raise InputError(f"options must be a glare.RunOptions, got {type(options).__name__}; "
+                         "e.g. run(source, RunOptions(optimize=True))")
+    if planner is not None and options.planner_options:
         raise InputError("strict, groups, modules, interference and n_directions are options of glare.plan; "
                          "another planner gets only the seed")
-    grasps = grasps and planner is None
+    tolerances, up, fixture, seed = options.tolerances, options.up, options.fixture, options.seed
+    grasps = options.grasps and planner is None
     report_progress = progress or _quiet
     timings: dict[str, float] = {}
 
@@ -304,20 +346,18 @@ def run(
     timings["relations_s"] = time.perf_counter() - t0
 
     auto = isinstance(up, str)
-    if auto and up != "auto":
-        raise InputError(f"up must be a 3-vector, None or 'auto', got {up!r}")
     world = None
     if planner is None:
         from .geometry.sweep import CollisionWorld
 
         # One collision world for the planner and the stability check.
-        world = CollisionWorld(assembly, tolerances=tolerances, interference=interference, seed=seed)
+        world = CollisionWorld(assembly, tolerances=tolerances, interference=options.interference, seed=seed)
     holder = None
     if grasps:
         from .cell.grasps import Holder
         from .optimization.robot import default_robot
 
-        holder = Holder(assembly, (robot or default_robot()).cell, world, up=_PLUS_Z if auto else up)
+        holder = Holder(assembly, (options.robot or default_robot()).cell, world, up=_PLUS_Z if auto else up)
 
     def plan_along(lift) -> Plan:
         report_progress(0, len(assembly), "planning")
@@ -328,9 +368,10 @@ def run(
             def on_removal(done: int, total: int, part: str) -> None:
                 report_progress(done, total, f"removed {part}")
 
-            out = planner_fn(assembly, model, tolerances=tolerances, interference=interference, seed=seed,
-                             n_directions=n_directions, fallback=not strict, groups=groups, up=lift, world=world,
-                             holder=holder, progress=on_removal if progress else None)
+            out = planner_fn(assembly, model, tolerances=tolerances, interference=options.interference,
+                             seed=seed, n_directions=options.n_directions, fallback=not options.strict,
+                             groups=options.groups, up=lift, world=world, holder=holder,
+                             progress=on_removal if progress else None)
         else:
             out = planner(assembly, model, seed=seed)
         timings["plan_s"] = timings.get("plan_s", 0.0) + time.perf_counter() - t0
@@ -344,7 +385,7 @@ def run(
     if auto:
         t0, planning_s = time.perf_counter(), timings["plan_s"]
         planned, up, up_choice = _choose_up(planned, plan_along, assembly, model, fixture=fixture,
-                                            tolerances=tolerances, interference=interference, world=world,
+                                            tolerances=tolerances, interference=options.interference, world=world,
                                             report_progress=report_progress)
         # A second plan along the chosen axis counts in plan_s, not twice.
         timings["up_s"] = time.perf_counter() - t0 - (timings["plan_s"] - planning_s)
@@ -357,15 +398,16 @@ def run(
         report_progress(0, None, "checking stability")
         t0 = time.perf_counter()
         checker = StabilityChecker(assembly, model if model is not None else RelationalModel(), up=up,
-                                   interfering=planned.interfering, tolerances=tolerances, interference=interference,
-                                   world=world)
+                                   interfering=planned.interfering, tolerances=tolerances,
+                                   interference=options.interference, world=world)
         timings["stability_s"] = time.perf_counter() - t0
 
-    if modules and planner is None and model is not None:
+    if options.modules and planner is None and model is not None:
         t0 = time.perf_counter()
-        planned = _with_module_moves(planned, assembly, model, world, checker, robot=robot, fixture=fixture,
-                                     up=up, tolerances=tolerances, interference=interference,
-                                     n_directions=n_directions, fallback=not strict, report_progress=report_progress)
+        planned = _with_module_moves(planned, assembly, model, world, checker, robot=options.robot, fixture=fixture,
+                                     up=up, tolerances=tolerances, interference=options.interference,
+                                     n_directions=options.n_directions, fallback=not options.strict,
+                                     report_progress=report_progress)
         if grasps:
             from .cell.grasps import plan_grasps
 
@@ -384,12 +426,12 @@ def run(
     ordered = planned if stabilized is None else stabilized
 
     optimized = None
-    if optimize and ordered.steps:
+    if options.optimize and ordered.steps:
         from .optimization import optimize as optimize_fn
 
         report_progress(0, None, "optimizing")
         t0 = time.perf_counter()
-        optimized = optimize_fn(ordered, assembly, robot=robot, method=method)
+        optimized = optimize_fn(ordered, assembly, robot=options.robot, method=options.method)
         if checker is not None:
             optimized = check_order(optimized, checker, fixture)
         timings["optimize_s"] = time.perf_counter() - t0
@@ -403,7 +445,7 @@ def run(
         optimized = None if optimized is None else executable(optimized)
 
     programmed = task = None
-    if cell is not None:
+    if options.cell is not None:
         from .cell.task import build_task
 
         report_progress(0, None, "reaching and timing")
@@ -411,14 +453,15 @@ def run(
         stages: dict[str, float] = {}
         if grasp_candidates is None and holder is not None:
             grasp_candidates = _feasible_grasps(holder)
-        task, programmed = build_task(final, assembly, cell, robot if robot is not None else _default_robot(),
-                                      order=task_order, grasps=grasp_candidates, timings=stages)
+        robot = options.robot if options.robot is not None else _default_robot()
+        task, programmed = build_task(final, assembly, options.cell, robot, order=options.task_order,
+                                      grasps=grasp_candidates, timings=stages)
         timings["task_s"] = time.perf_counter() - t0
         timings.update(stages)
         final = programmed
 
     validation = None
-    if validate and (validate_partial or final.success):
+    if options.validate and (options.validate_partial or final.success):
         if validator is None:
             from .verify import validate as validator
 

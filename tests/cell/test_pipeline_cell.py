@@ -13,7 +13,7 @@ pytest.importorskip("toppra")
 from glare.cell.layout import default_layout  # noqa: E402
 from glare.cli import main  # noqa: E402
 from glare.model.hand import ParallelGripper  # noqa: E402
-from glare.pipeline import run  # noqa: E402
+from glare.pipeline import RunOptions, run  # noqa: E402
 from glare.planning import plan as glare_plan  # noqa: E402
 
 from .conftest import grasp  # noqa: E402
@@ -31,7 +31,7 @@ def _with_top_grasps(assembly, relations, seed=0):
 
 
 def test_run_with_a_cell_builds_the_assembly_task():
-    result = run("example:stack", planner=_with_top_grasps, cell=default_layout(), validate=False)
+    result = run("example:stack", RunOptions(cell=default_layout(), validate=False), planner=_with_top_grasps)
     task = result.task
     assert task is not None and task.executable and result.final.executable
     assert task.order.value == "assembly" and [s.part for s in task.steps] == ["bottom", "middle", "top"]

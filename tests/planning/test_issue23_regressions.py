@@ -36,7 +36,7 @@ def test_probe_magnet_and_switch_leaf_overlapping_at_rest_leave_before_the_holde
                        ("switch_leaf", leaf.solid().wrapped)], tmp_path / "probe.step")
     # Without grasps: no hand pinches the magnet, flush in its pocket, or the 0.3 mm leaf, so
     # with them the holder is lifted off both first (a geometry-correct order, not this test's).
-    result = glare.run(load_assembly(path), validate=True, grasps=False)
+    result = glare.run(load_assembly(path), glare.RunOptions(validate=True, grasps=False))
     plan = result.final
     assert plan.success, plan.unremoved
     order = [s.part for s in result.plan.steps]
@@ -82,7 +82,7 @@ def _metre_screws(path):
 def test_metre_m3x30_screws_are_twisted_out_along_their_own_axes(tmp_path):
     assembly = load_assembly(_metre_screws(tmp_path / "screws.step"))
     assert "file unit is metre; converted to mm" in assembly.warnings
-    result = glare.run(assembly, validate=True)
+    result = glare.run(assembly, glare.RunOptions(validate=True))
     plan = result.plan
     assert plan.success, plan.unremoved
     for name in ("M3x30", "M3x30#2", "M3x30#3", "M3x30#4"):

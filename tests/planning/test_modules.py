@@ -49,8 +49,8 @@ def test_threads_and_fits_without_clearance_fasten_and_clearance_holes_do_not():
 
 def test_the_cartridge_leaves_in_one_piece_after_its_bolts_and_comes_apart_in_its_subplan(cartridge):
     assembly = cartridge.assembly()
-    single = glare.run(assembly, relations=cartridge.relations, up=cartridge.up)
-    grouped = glare.run(assembly, relations=cartridge.relations, groups=True, modules=True, up=cartridge.up)
+    single = glare.run(assembly, glare.RunOptions(up=cartridge.up), relations=cartridge.relations)
+    grouped = glare.run(assembly, glare.RunOptions(groups=True, modules=True, up=cartridge.up), relations=cartridge.relations)
 
     (unit,) = [s for s in grouped.plan.steps if s.is_group]
     assert set(unit.parts) == {"cartridge", "bearing", "shaft"}

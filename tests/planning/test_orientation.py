@@ -50,7 +50,7 @@ def test_auto_picks_y_for_a_model_built_along_y(y_up, tmp_path, capsys):
 
 
 def test_auto_keeps_z_where_z_is_up():
-    result = glare.run("example:stack", up="auto", validate=False)
+    result = glare.run("example:stack", glare.RunOptions(up="auto", validate=False))
     assert result.up_choice.chosen.label == "+z" and result.final.up == (0.0, 0.0, 1.0)
     assert [t.label for t in result.up_choice.trials][0] == "+z"
 
@@ -76,4 +76,4 @@ def test_fixture_base_area_is_the_footprint_of_its_lowest_faces():
 
 def test_a_bad_up_is_refused():
     with pytest.raises(glare.errors.InputError, match="auto"):
-        glare.run("example:stack", up="sideways", validate=False)
+        glare.run("example:stack", glare.RunOptions(up="sideways", validate=False))

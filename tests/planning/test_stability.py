@@ -156,11 +156,11 @@ def test_stability_survives_the_plan_file():
 
 
 def test_the_pipeline_marks_a_shaft_that_would_fall_through_its_bearings():
-    from glare.pipeline import run
+    from glare.pipeline import RunOptions, run
 
     # Without grasps: with them the bearings, which no hand reaches in their bores, wait
     # until the housing is lifted off them (tests/cell covers that order).
-    result = run("example:shaft_bearings", optimize=True, grasps=False)
+    result = run("example:shaft_bearings", RunOptions(optimize=True, grasps=False))
     final = result.final
     assert final.fixture == "housing"
     # The plain shaft sticks out below the housing and slides through the bores: nothing holds it.

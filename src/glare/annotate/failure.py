@@ -300,8 +300,8 @@ def replan(assembly: Assembly, relations: RelationalModel, *, strict: bool = Fal
     verdict : dict
         As :func:`check_plan` gives, `seconds` for planning and validating.
     """
-    from ..pipeline import run
+    from ..pipeline import RunOptions, run
 
     start = time.perf_counter()
-    done = run(assembly, relations=relations, strict=strict)
+    done = run(assembly, RunOptions(strict=strict), relations=relations)
     return done.plan, _verdict(done.validation, time.perf_counter() - start)

@@ -111,7 +111,7 @@ def run_case(case: Case, options: BenchOptions = BenchOptions()) -> dict:
     (bytes), for the caller to write.
     """
     from ..io import load_assembly, plan_to_dict, read_relations
-    from ..pipeline import RelationsSource, run
+    from ..pipeline import RelationsSource, RunOptions, run
 
     record: dict = {"name": case.name, "path": case.path, "kind": case.kind, "status": "error", "reason": None,
                     "success": False, "valid": None, "parts": None, "removed": 0, "relations": None,
@@ -136,8 +136,8 @@ def run_case(case: Case, options: BenchOptions = BenchOptions()) -> dict:
             relations = RelationsSource.LEARNED
         else:
             relations = RelationsSource.EXTRACT
-        result = run(assembly, relations=relations, seed=options.seed, planner=_resolve(options.planner),
-                     optimize=options.optimize, validator=_resolve(options.validator))
+        result = run(assembly, RunOptions(seed=options.seed, optimize=options.optimize), relations=relations,
+                     planner=_resolve(options.planner), validator=_resolve(options.validator))
         timings, plan = result.timings, result.final
         stages["relations_s"] = timings["relations_s"]
         if result.relations is not None:

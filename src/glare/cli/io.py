@@ -194,7 +194,7 @@ def _cmd_demo(args) -> int:
     from ..io.loader import export_glb
     from ..io.plan_json import write_plan
     from ..io.relations_json import write_relations
-    from ..pipeline import run
+    from ..pipeline import RunOptions, run
     from .plan import print_steps, stability_line
     from .progress import progress_bar
 
@@ -202,7 +202,7 @@ def _cmd_demo(args) -> int:
     console.print(info_table(assembly))
     out = args.output
     with progress_bar("demo") as progress:
-        result = run(assembly, optimize=True, report=out / "report", progress=progress)
+        result = run(assembly, RunOptions(optimize=True), report=out / "report", progress=progress)
     relations, plan = result.relations, result.final
     counts = ", ".join(f"{n} {t}" for t, n in relations.counts().items())
     console.print(f"relations: {counts}; threaded: {', '.join(sorted(relations.threaded)) or 'none'}")

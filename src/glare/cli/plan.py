@@ -349,7 +349,7 @@ def task_lines(task) -> list[str]:
 
 def _cmd_plan(args) -> int:
     from ..io.plan_json import write_plan
-    from ..pipeline import run
+    from ..pipeline import RunOptions, run
     from .progress import progress_bar
 
     robot, layout = _cell_arguments(args)
@@ -360,15 +360,14 @@ def _cmd_plan(args) -> int:
         up = (0.0, 0.0, 1.0)
         err_console.print("--cell: up is the cell's +z (the table's normal), not --up auto", highlight=False,
                           markup=False)
+    options = RunOptions(tolerances=_tolerances(args.tolerance), strict=args.strict, groups=args.groups != "off",
+                         modules=args.groups == "modules", interference=args.interference, seed=args.seed,
+                         up=up, fixture=args.fixture, n_directions=args.directions, optimize=args.optimize,
+                         robot=robot, method=args.method, grasps=not args.no_grasps, cell=layout,
+                         task_order="disassembly" if args.disassembly else "assembly", validate=False)
     with progress_bar("plan") as progress:
-        result = run(args.path, relations=args.relations or "extract", tolerances=_tolerances(args.tolerance),
-                     exclude=args.exclude, strict=args.strict, groups=args.groups != "off",
-                     modules=args.groups == "modules", interference=args.interference,
-                     seed=args.seed, up=up, fixture=args.fixture,
-                     n_directions=args.directions, optimize=args.optimize, robot=robot, method=args.method,
-                     grasps=not args.no_grasps, cell=layout,
-                     task_order="disassembly" if args.disassembly else "assembly",
-                     validate=False, report=args.report, progress=progress)
+        result = run(args.path, options, relations=args.relations or "extract", exclude=args.exclude,
+                     report=args.report, progress=progress)
     plan = result.final
     output = args.output or Path(f"{result.assembly.name}.plan.json")
     write_plan(plan, output)
