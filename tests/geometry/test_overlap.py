@@ -80,7 +80,7 @@ def test_cli_info_and_plan_report_them_and_exclude_drops_a_part(tmp_path, capsys
     assert "arm_22 and arm_32 overlap at rest" in out
     output = tmp_path / "plan.json"
     main(["plan", str(folder), "-o", str(output), "--exclude", "arm_32"])
-    captured = capsys.readouterr()
+    capsys.readouterr()  # the plan table, not checked here
     data = json.loads(output.read_text())
     assert "arm_32" not in data["assembly"]["parts"]
     assert [o["parts"] for o in data["deep_overlaps"]] == [["base", "screw"]]

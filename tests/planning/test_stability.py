@@ -18,7 +18,7 @@ from glare.optimization import optimize
 from glare.planning.stability import StabilityChecker, check_order, stable_order
 from glare.verify import validate
 
-from .conftest import box, part, relation
+from .conftest import box, part
 
 UP = (0.0, 0.0, 1.0)
 

@@ -49,7 +49,7 @@ from ..errors import InputError, UnknownPartError
 from ..geometry.rays import first_entries, mesh_scene
 from ..geometry.sampling import chord_error
 from ..model.assembly import Assembly
-from ..model.plan import Plan, Step
+from ..model.plan import Plan
 from ..model.relation import RelationalModel, RelationType
 from ..tolerances import TOLERANCES, Tolerances
 
