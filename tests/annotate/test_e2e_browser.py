@@ -270,7 +270,7 @@ def test_the_headline_gives_the_validators_reason_for_a_refuted_plan(tmp_path, a
     bad = Plan("peg_plate", "", tuple(assembly.names), True, (
         Step(0, "plate", 0, "free", up, 60.0), Step(1, "block", 0, "free", up, 30.0), Step(2, "peg", 0, "free", up, 40.0)))
     monkeypatch.setattr(glare.pipeline, "run",
-                        lambda a, **options: SimpleNamespace(plan=bad, validation=validate(a, bad)))
+                        lambda a, options, **arguments: SimpleNamespace(plan=bad, validation=validate(a, bad)))
     errors: list[str] = []
     with serving(AnnotatorApp(AnnotationSession.open(assembly, relations_file), tmp_path)) as url, \
             sync_api.sync_playwright() as pw:
