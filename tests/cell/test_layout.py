@@ -27,7 +27,8 @@ def test_bounds_frame_follows_the_assembly_and_its_units():
     bounds = np.array([[10.0, 20.0, 5.0], [30.0, 40.0, 9.0]])  # in cm
     placed = layout.placed(bounds, "cm")
     assert placed.frame == "assembly" and placed.units == "cm"
-    assert placed.arm.base == pytest.approx((20.0 - 45.0, 30.0, 5.0))  # -450 mm from the bottom centre
+    # The shipped standoff from the near side, which lies 10 cm from the bottom centre.
+    assert placed.arm.base == pytest.approx((20.0 - 10.0 - layout.arm_standoff / 10, 30.0, 5.0))
     assert placed.putdown.size == pytest.approx(tuple(x / 10 for x in layout.putdown.size))
     absolute = layout_from_dict({**_shipped(), "cell": {"frame": "assembly"}})
     assert absolute.placed(bounds, "mm").arm.base == absolute.arm.base
@@ -39,16 +40,53 @@ def test_long_side_turns_the_cell_to_face_a_long_assembly():
     long_x = np.array([[0.0, -10.0, 0.0], [200.0, 10.0, 20.0]])
     placed = layout.placed(long_x, "mm")
     # The arm written at -x facing +x stands at -y facing +y; the table's size turns with it.
-    assert placed.arm.base == pytest.approx((100.0, -450.0, 0.0))
+    # The standoff from the long side, which lies 10 mm from the centre line.
+    near = -10.0 - layout.arm_standoff
+    assert placed.arm.base == pytest.approx((100.0, near, 0.0))
     assert placed.arm.base_pose[:3, 0] == pytest.approx([0.0, 1.0, 0.0], abs=1e-12)
     (sx, sy, sz), (px, py, _) = layout.putdown.size, layout.putdown.position
     assert placed.putdown.size == pytest.approx((sy, sx, sz))
-    assert placed.putdown.position[:2] == pytest.approx((100.0 - py, px))
+    moved = near - layout.arm.base[0]  # the table keeps its place beside the arm
+    assert placed.putdown.position[:2] == pytest.approx((100.0 - py, px + moved))
     long_y = long_x[:, [1, 0, 2]]
-    assert layout.placed(long_y, "mm").arm.base == pytest.approx((-450.0, 100.0, 0.0))  # already faces it
+    assert layout.placed(long_y, "mm").arm.base == pytest.approx((near, 100.0, 0.0))  # already faces it
     assert placed.fixture.size[:2] == pytest.approx((160.0, 20.0))  # no wider than the 200 x 20 bounds
     fixed = layout_from_dict({**_shipped(), "cell": {"frame": "bounds", "long_side": False}})
-    assert fixed.placed(long_x, "mm").arm.base == pytest.approx((100.0 - 450.0, 0.0, 0.0))
+    assert fixed.placed(long_x, "mm").arm.base == pytest.approx((100.0 - 100.0 - layout.arm_standoff, 0.0, 0.0))
+
+
+def test_the_arm_stands_off_the_near_side_whatever_the_depth():
+    layout = layout_from_dict({**_shipped(), "cell": {"frame": "bounds", "long_side": False}})
+    for depth in (40.0, 300.0, 600.0):
+        bounds = np.array([[0.0, -50.0, 0.0], [depth, 50.0, 80.0]])
+        placed = layout.placed(bounds, "mm")
+        assert placed.arm.base[0] == pytest.approx(-layout.arm_standoff)
+        assert placed.putdown.position[0] - placed.arm.base[0] == pytest.approx(
+            layout.putdown.position[0] - layout.arm.base[0])
+    # Without a standoff the base stays where arm.base puts it, from the bottom centre.
+    data = _shipped()
+    del data["arm"]["standoff"]
+    plain = layout_from_dict({**data, "cell": {"frame": "bounds", "long_side": False}})
+    assert plain.placed(np.array([[0.0, -50.0, 0.0], [600.0, 50.0, 80.0]]), "mm").arm.base[0] == pytest.approx(
+        300.0 + plain.arm.base[0])
+
+
+def test_the_fixture_stands_under_what_the_assembly_stands_on():
+    from glare.cell.layout import footprint
+
+    # An L: a foot 40 x 20 on the floor at x 60..100, an arm above reaching back to x = 0.
+    vertices = np.array([[60, -10, 0], [100, 10, 0], [60, 10, 0], [100, -10, 0],
+                         [0, -10, 50], [100, 10, 60]], dtype=float)
+    box = footprint(vertices, 0.0, 0.5)
+    assert box == pytest.approx(np.array([[60.0, -10.0], [100.0, 10.0]]))
+    assert footprint(vertices[4:], 0.0, 0.5) is None  # the arm alone stands on nothing
+    bounds = np.array([vertices.min(axis=0), vertices.max(axis=0)])
+    placed = default_layout().placed(bounds, "mm", box)
+    assert placed.fixture.position[:2] == pytest.approx((80.0, 0.0))
+    assert placed.fixture.size[:2] == pytest.approx((40.0, 20.0))
+    # Under the overhang (x < 60) the fixture leaves room for a hand below the assembly's bottom.
+    lo = np.asarray(placed.fixture.position) - np.asarray(placed.fixture.size) / 2
+    assert lo[0] == pytest.approx(60.0)
 
 
 @pytest.mark.parametrize("change, match", [
@@ -59,6 +97,8 @@ def test_long_side_turns_the_cell_to_face_a_long_assembly():
     ({"putdown": {"position": [0, 0, 0], "size": [1, -1, 1]}}, "putdown.size"),
     ({"fixture": None}, r"missing table \[fixture\]"),
     ({"cell": {"frame": "world"}}, "cell.frame 'world'"),
+    ({"arm": {"model": "panda", "base": [0, 0, 0], "standoff": -1}}, "arm.standoff must be a number >= 0"),
+    ({"fixture": {"position": [0, 0, 0], "size": [1, 1, 1], "on_footprint": "yes"}}, "fixture.on_footprint"),
 ])
 def test_bad_cell_files_say_which_field(change, match):
     data = _shipped()

@@ -133,3 +133,71 @@ def test_a_step_a_later_part_gets_in_the_way_of_is_postponed():
     assert [s.part for s in planned.steps] == ["wall", "target"]
     assert task.executable and planned.executable
     assert [s.part for s in task.steps] == ["wall", "target"]
+
+
+def test_a_thin_part_rests_high_enough_for_the_pads_to_clear_the_table():
+    # A rod 6 mm thick grasped from above at its middle: the 20 mm pads reach 10 mm down past
+    # the TCP, 7 mm below the rod's bottom. Laid on the table as it is, the pads would go in.
+    hand = ParallelGripper()
+    rod = grasp([0.0, 0.0, 3.0], [0, 0, -1], [0, 1, 0], width=6.0)
+    assembly = Assembly("rod", (box("rod", [-40, -3, 0], [40, 3, 6]), box("cube", [50, -10, 0], [70, 10, 20])))
+    steps = [Step(0, "rod", 0, "free", (0, 0, 1), 6.0, tool="gripper", grasp=rod),
+             Step(1, "cube", 0, "free", (0, 0, 1), 20.0, tool="gripper",
+                  grasp=grasp([60.0, 0.0, 10.0], [0, 0, -1], [0, 1, 0], width=20.0))]
+    top = layout().putdown.position[2]
+
+    def lowest_pad(poses):
+        pose = poses["rod"] @ rod.pose
+        return min(b.corners(pose)[:, 2].min() for b in hand.boxes(hand.open_width(rod.width)))
+
+    bare = feeder_poses(assembly, steps, layout(), 1.0)
+    assert lowest_pad(bare) < top  # the check that fails without the hand
+    poses = feeder_poses(assembly, steps, layout(), 1.0, hands=(hand,))
+    assert lowest_pad(poses) == pytest.approx(top + 1.0)
+    # The slots hold the pads too: the cube lies a gap beyond the rod's opened pads.
+    pads = np.vstack([b.corners(poses["rod"] @ rod.pose) for b in hand.boxes(hand.open_width(rod.width))
+                      if b.name.startswith("pad")])
+    cube = assembly.part("cube").vertices @ poses["cube"][:3, :3].T + poses["cube"][:3, 3]
+    rod_at = assembly.part("rod").vertices @ poses["rod"][:3, :3].T + poses["rod"][:3, 3]
+    lo, hi = np.minimum(pads.min(axis=0), rod_at.min(axis=0)), np.maximum(pads.max(axis=0), rod_at.max(axis=0))
+    c_lo, c_hi = cube.min(axis=0), cube.max(axis=0)
+    apart = max(c_lo[0] - hi[0], lo[0] - c_hi[0], c_lo[1] - hi[1], lo[1] - c_hi[1])
+    assert apart >= layout().gap - 1e-9
+
+
+def _crowded_scene(after=()):
+    """The post beside a 20 mm block, the wall the fixture; the post comes out first, and no
+    grasp of it is clear while the block stands beside it (the grasp source says so)."""
+    assembly, plan = wall_scene(TOP)
+    block = box("block", [15, -10, 0], [35, 10, 40])
+    assembly = Assembly("crowded", assembly.parts + (block,))
+    lift = grasp([25.0, 0.0, 30.0], [0, 0, -1], [0, -1, 0], width=20.0)
+    target, wall = plan.steps
+    steps = (replace(target, grasp=None, grasp_reason="no grasp: fingers hit block"),
+             Step(1, "block", 0, "free", (0, 0, 1), 40.0, tool="gripper", grasp=lift, after=after),
+             replace(wall, index=2))
+    plan = replace(plan, assembly_name="crowded", parts=("target", "block", "wall"), steps=steps)
+
+    def source(step, in_place):
+        if step.part == "target":
+            return [] if "block" in in_place else [TOP]
+        return [lift] if step.part == "block" else []
+
+    return assembly, plan, source
+
+
+def test_a_step_no_grasp_reaches_in_its_state_is_moved_after_its_neighbour():
+    assembly, plan, source = _crowded_scene()
+    roomy = replace(layout(), putdown=replace(layout().putdown, size=(300.0, 300.0, 20.0)))
+    task, planned = build_task(plan, assembly, roomy, default_robot(), grasps=source, order="disassembly")
+    # With the block in place no grasp holds the post; once the block is gone, one does.
+    assert [s.part for s in planned.steps] == ["block", "target", "wall"]
+    assert task.executable and planned.executable
+    assert planned.step("target").grasp == TOP
+    # Where the precedences keep the block until the post is out, the post stays unreachable.
+    assembly, plan, source = _crowded_scene(after=("target",))
+    task, planned = build_task(plan, assembly, roomy, default_robot(), grasps=source, order="disassembly")
+    assert [s.part for s in planned.steps] == ["target", "block", "wall"]
+    step = next(s for s in task.steps if s.part == "target")
+    assert not step.reachable and step.reason.startswith("no grasp")
+    assert planned.executable is False

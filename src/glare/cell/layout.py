@@ -33,7 +33,7 @@ from ..io.urdf import ARM_MODELS
 from ..tolerances import MM_PER_UNIT
 from .tools import read_cell_file, shipped_cell_file
 
-__all__ = ["ArmPlacement", "Slab", "CellLayout", "layout_from_dict", "load_layout", "default_layout"]
+__all__ = ["ArmPlacement", "Slab", "CellLayout", "footprint", "layout_from_dict", "load_layout", "default_layout"]
 
 _FRAMES = ("assembly", "bounds")
 
@@ -127,6 +127,15 @@ class CellLayout:
         With frame ``bounds``: the fixture is no wider along x and y than the assembly's
         bounds (a clamp under the assembly, not a plate beyond it that a hand holding a part
         low from the side would meet).
+    fixture_footprint : bool
+        With frame ``bounds``: the fixture stands under what the assembly stands on (its
+        points on its lowest plane, :meth:`placed`'s `footprint`), centred there and no wider:
+        where no part rests, a hand may reach below the assembly's bottom.
+    arm_standoff : float or None
+        With frame ``bounds``: the arm's base stands this far from the assembly's near side
+        (along the arm's facing, after the long-side turn) instead of at ``arm.base``'s x, so
+        a deep assembly does not push its far side out of the arm's reach; the put-down table
+        moves with the arm.
     units : str
         Unit of every position, size and gap here.
     source : str
@@ -141,8 +150,10 @@ class CellLayout:
     source: str = ""
     long_side: bool = False
     fixture_within: bool = False
+    fixture_footprint: bool = False
+    arm_standoff: float | None = None
 
-    def placed(self, bounds: np.ndarray, units: str) -> "CellLayout":
+    def placed(self, bounds: np.ndarray, units: str, footprint: np.ndarray | None = None) -> "CellLayout":
         """The layout in an assembly's frame and units.
 
         Parameters
@@ -151,6 +162,9 @@ class CellLayout:
             The assembly's bounding box (min, max), in `units`.
         units : str
             The assembly's length unit.
+        footprint : (2, 2) float or None
+            The xy box (min, max) of the assembly's points on its lowest plane
+            (:func:`footprint`), in `units`; None: the bounds' xy box.
         """
         k = MM_PER_UNIT[self.units] / MM_PER_UNIT[units]
         origin = np.zeros(3)
@@ -160,6 +174,10 @@ class CellLayout:
             origin = np.array([(bounds[0, 0] + bounds[1, 0]) / 2, (bounds[0, 1] + bounds[1, 1]) / 2, bounds[0, 2]])
             extent = bounds[1] - bounds[0]
             turn = self.long_side and extent[0] > extent[1]
+        shift = np.zeros(3)  # of the arm and the table, cell frame before the turn
+        if self.frame == "bounds" and self.arm_standoff is not None:
+            half_depth = (extent[1] if turn else extent[0]) / 2 / k
+            shift[0] = -(half_depth + self.arm_standoff) - self.arm.base[0]
 
         def point(p):
             p = np.asarray(p, dtype=np.float64)
@@ -178,9 +196,29 @@ class CellLayout:
         if self.frame == "bounds" and self.fixture_within:
             fixture = Slab(fixture.position, (min(fixture.size[0], float(extent[0])),
                                               min(fixture.size[1], float(extent[1])), fixture.size[2]))
-        return replace(self, arm=replace(self.arm, base=point(self.arm.base), base_rpy_deg=rpy),
-                       putdown=slab(self.putdown), fixture=fixture, gap=self.gap * k,
-                       frame="assembly", units=units, long_side=False, fixture_within=False)
+        if self.frame == "bounds" and self.fixture_footprint:
+            box = bounds[:, :2] if footprint is None else np.asarray(footprint, dtype=np.float64)
+            offset = np.asarray(fixture.position[:2]) - origin[:2]
+            center = (box[0] + box[1]) / 2 + offset
+            span = box[1] - box[0]
+            fixture = Slab((float(center[0]), float(center[1]), fixture.position[2]),
+                           (min(fixture.size[0], float(span[0])), min(fixture.size[1], float(span[1])),
+                            fixture.size[2]))
+        putdown = replace(self.putdown, position=tuple(np.asarray(self.putdown.position) + shift))
+        return replace(self, arm=replace(self.arm, base=point(np.asarray(self.arm.base) + shift), base_rpy_deg=rpy),
+                       putdown=slab(putdown), fixture=fixture, gap=self.gap * k,
+                       frame="assembly", units=units, long_side=False, fixture_within=False,
+                       fixture_footprint=False, arm_standoff=None)
+
+
+def footprint(vertices: np.ndarray, floor: float, band: float) -> np.ndarray | None:
+    """(2, 2) float or None: the xy box (min, max) of the points of `vertices` (v, 3) within
+    `band` above `floor` (z), what they stand on; None where none is that low."""
+    vertices = np.asarray(vertices, dtype=np.float64)
+    low = vertices[vertices[:, 2] <= floor + band]
+    if not len(low):
+        return None
+    return np.array([low[:, :2].min(axis=0), low[:, :2].max(axis=0)])
 
 
 def _where(source: str, text: str) -> str:
@@ -256,6 +294,13 @@ def layout_from_dict(data: dict, source: str = "") -> CellLayout:
     within = fixture.get("within_bounds", False)
     if not isinstance(within, bool):
         raise ConfigError(_where(source, f"fixture.within_bounds must be true or false, got {within!r}"))
+    on_footprint = fixture.get("on_footprint", False)
+    if not isinstance(on_footprint, bool):
+        raise ConfigError(_where(source, f"fixture.on_footprint must be true or false, got {on_footprint!r}"))
+    standoff = arm.get("standoff")
+    if standoff is not None and (isinstance(standoff, bool) or not isinstance(standoff, (int, float))
+                                 or not math.isfinite(standoff) or standoff < 0):
+        raise ConfigError(_where(source, f"arm.standoff must be a number >= 0, got {standoff!r}"))
     gap = putdown.get("gap", 10.0)
     if isinstance(gap, bool) or not isinstance(gap, (int, float)) or not gap >= 0:
         raise ConfigError(_where(source, f"putdown.gap must be a number >= 0, got {gap!r}"))
@@ -266,6 +311,7 @@ def layout_from_dict(data: dict, source: str = "") -> CellLayout:
         fixture=Slab(_numbers(fixture, "position", "fixture.", source),
                      _numbers(fixture, "size", "fixture.", source, positive=True)),
         gap=float(gap), frame=frame, units=units, source=source, long_side=long_side, fixture_within=within,
+        fixture_footprint=on_footprint, arm_standoff=None if standoff is None else float(standoff),
     )
 
 

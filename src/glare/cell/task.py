@@ -24,9 +24,12 @@ and the table (the hand against the parts is grasp planning's check). A step tha
 its grasp is tried with the other grasps of ``grasps(step)`` (the grasp planner's feasible
 grasps, up to ``_MAX_OTHER_GRASPS``, with fewer IK restarts each), those whose approach
 points away from the arm's shoulder first; a step whose transfers fail with the grasp reach
-chose tries a few more of them (``_TRANSFER_RETRIES``). When none works, it is
-``unreachable`` with the first grasp's reason, the task and the plan are not executable, and
-the rest of the task goes on without it.
+chose tries a few more of them (``_TRANSFER_RETRIES``). A step no grasp works for is then
+tried in another order, where the precedences allow it: after the step whose part got in
+the arm's way, or after (or with before it) the later steps whose parts lie nearest, where
+the grasp planner may find a grasp clear of fewer parts (:func:`_reordered`). When neither
+works, it is ``unreachable`` with the first grasp's reason, the task and the plan are not
+executable, and the rest of the task goes on without it.
 
 Motions in time
 ---------------
@@ -46,7 +49,9 @@ The put-down table
 Each step's parts get a feeder pose on the table (:func:`feeder_poses`): turned so that
 their grasp comes in from above (a kitting nest holds them so), laid out in rows along x,
 the deepest first, ``gap`` apart, their lowest point ``drop`` above the table's top (the
-hand lets go just above it). A step that takes another grasp has its parts turned for that
+hand lets go just above it), or higher where the hand's pads reach below the part (a part
+thinner than the pads are long rests on a nest narrower than the jaws' gap, so the pads stay
+``drop`` above the table). Each slot is as wide as the part and the pads and fingers beside it. A step that takes another grasp has its parts turned for that
 grasp in the same place, where they fit it (a gap's width more at most); where the only grasps
 the arm reaches turn a part out of its place, the table is laid out again for the grasps that
 work, and kept where fewer steps stay unreachable. Parts already on the
@@ -76,7 +81,7 @@ from ..optimization.cost import sequence_cost
 from ..optimization.robot import Robot
 from ..tolerances import mm_per_unit
 from .arm import Arm, flange_pose
-from .layout import CellLayout
+from .layout import CellLayout, footprint
 from .motion import Trajectory, dwell, plan_transfer, time_path
 
 __all__ = ["TaskOptions", "GraspSource", "build_task", "feeder_poses", "removal_offset"]
@@ -89,6 +94,12 @@ _MAX_OTHER_GRASPS = 24
 #: Other grasps tried for a step whose transfers fail with the one reach chose (each costs
 #: up to two OMPL searches).
 _TRANSFER_RETRIES = 4
+#: Later steps, nearest first, that an unreachable step is tried after (and before), besides
+#: the one whose part is in the arm's way (see :func:`_reorders`); each try checks the reach
+#: of the steps between again.
+_REORDER_NEIGHBOURS = 2
+#: Orders checked at most while reordering (each a reach of the steps it moves).
+_REORDER_TRIES = 24
 
 #: A hook for the grasp planner: ``source(step, in_place)`` gives the grasps that hold the
 #: step's parts with the hand clear of the parts `in_place` (names), best first; the task
@@ -183,20 +194,43 @@ def _downward(grasp: Grasp | None) -> np.ndarray:
     return np.eye(3) + sin * k + (1 - cos) * (k @ k)
 
 
-def feeder_poses(assembly: Assembly, steps: Sequence[Step], layout: CellLayout, drop: float) -> dict[str, np.ndarray]:
-    """Each step's feeder pose (4, 4): where its parts lie on the table, as a rigid motion from
-    their assembled pose.
+def _footprint(assembly: Assembly, step: Step, rotation: np.ndarray, grasp: Grasp | None,
+               hand: Hand | None) -> tuple[np.ndarray, np.ndarray]:
+    """(lo (3,), hi (3,)): the box a step's parts take on the table once turned by `rotation`
+    (3, 3), about their assembled origin, with the hand that picks them there.
 
-    The parts are turned so that the step's grasp comes in from above (:func:`_downward`) and
-    laid out in rows along x from the table's -x, -y corner, the deepest (along y) first, `gap`
-    apart, their lowest point `drop` above the table's top; a row ends where the next part
-    would pass the table's +x edge.
-
-    Raises
-    ------
-    ConfigError
-        When the parts do not fit the table.
+    The hand's pieces that come down beside the parts (those whose bottom lies below the
+    parts' top: a parallel gripper's pads, often its fingers) widen the box, so a neighbour
+    is not where a pad must go; the lowest of them deepens it, so a part thinner than the
+    pads are long rests on a nest that high (the hand reaches down around it, not into the
+    table).
     """
+    vertices = np.vstack([assembly.part(p).vertices for p in step.parts]) @ rotation.T
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    if grasp is None or hand is None:
+        return lo, hi
+    pose = np.eye(4)
+    pose[:3, :3] = rotation @ np.asarray(grasp.pose)[:3, :3]
+    pose[:3, 3] = rotation @ np.asarray(grasp.pose)[:3, 3]
+    top = hi[2]
+    for b in hand.boxes(hand.open_width(grasp.width)):
+        corners = b.corners(pose)
+        if corners[:, 2].min() < top:
+            lo, hi = np.minimum(lo, corners.min(axis=0)), np.maximum(hi, corners.max(axis=0))
+    hi[2] = top
+    return lo, hi
+
+
+def _hand_of(hands: Sequence[Hand], grasp: Grasp | None) -> Hand | None:
+    if grasp is None:
+        return None
+    return next((h for h in hands if h.name == grasp.tool), None)
+
+
+def _slots(assembly: Assembly, steps: Sequence[Step], layout: CellLayout, drop: float,
+           hands: Sequence[Hand] = ()) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """``{part: (feeder pose (4, 4), slot lo (3,), slot hi (3,))}``: see :func:`feeder_poses`;
+    the slot is the box the parts and the hand's low pieces take on the table, world frame."""
     table = layout.putdown
     lo = np.asarray(table.position) - [table.size[0] / 2, table.size[1] / 2, 0.0]
     hi = np.asarray(table.position) + [table.size[0] / 2, table.size[1] / 2, 0.0]
@@ -205,8 +239,7 @@ def feeder_poses(assembly: Assembly, steps: Sequence[Step], layout: CellLayout, 
     turned = {}
     for step in steps:
         rotation = _downward(step.grasp)
-        vertices = np.vstack([assembly.part(p).vertices for p in step.parts]) @ rotation.T
-        turned[step.part] = (rotation, vertices.min(axis=0), vertices.max(axis=0))
+        turned[step.part] = (rotation, *_footprint(assembly, step, rotation, step.grasp, _hand_of(hands, step.grasp)))
     out = {}
     # Shelves: the deepest parts first, so each row is about as deep as what it holds.
     for step in sorted(steps, key=lambda s: -(turned[s.part][2][1] - turned[s.part][1][1])):
@@ -223,27 +256,73 @@ def feeder_poses(assembly: Assembly, steps: Sequence[Step], layout: CellLayout, 
         pose = np.eye(4)
         pose[:3, :3] = rotation
         pose[:3, 3] = [x - bmin[0], y - bmin[1], table.position[2] + drop - bmin[2]]
-        out[step.part] = pose
+        out[step.part] = (pose, bmin + pose[:3, 3], bmax + pose[:3, 3])
         x += size[0] + gap
         row_depth = max(row_depth, size[1])
     return out
 
 
+def feeder_poses(assembly: Assembly, steps: Sequence[Step], layout: CellLayout, drop: float,
+                 hands: Sequence[Hand] = ()) -> dict[str, np.ndarray]:
+    """Each step's feeder pose (4, 4): where its parts lie on the table, as a rigid motion from
+    their assembled pose.
+
+    The parts are turned so that the step's grasp comes in from above (:func:`_downward`) and
+    laid out in rows along x from the table's -x, -y corner, the deepest (along y) first, `gap`
+    apart, their lowest point `drop` above the table's top; a row ends where the next part
+    would pass the table's +x edge. With the step's hand among `hands`, each slot also holds
+    the hand's pieces that come down beside the parts, and the parts rest high enough for the
+    lowest of them to stay `drop` above the table (:func:`_footprint`).
+
+    Raises
+    ------
+    ConfigError
+        When the parts do not fit the table.
+    """
+    return {part: pose for part, (pose, _, _) in _slots(assembly, steps, layout, drop, hands).items()}
+
+
 class _Builder:
     def __init__(self, plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot, options: TaskOptions):
         self.plan, self.assembly, self.robot, self.options = plan, assembly, robot, options
-        self.layout = layout.placed(assembly.bounds, assembly.units)
-        self.arm = Arm(self.layout.arm, assembly.units)
         mm = 1.0 / mm_per_unit(assembly.units)
         self.step_len = options.path_step_mm * mm
         self.allowance = options.allowance_mm * mm
         self.standoff = robot.approach_distance * mm_per_unit(robot.units) * mm
+        self.layout = layout.placed(assembly.bounds, assembly.units, self._stands_on())
+        self.arm = Arm(self.layout.arm, assembly.units)
         self.parts = {p.name: self.arm.obstacle_mesh(p.name, p.vertices, p.triangles) for p in assembly.parts}
         fx, pd = self.layout.fixture, self.layout.putdown
         self.fixture = self.arm.obstacle_box("fixture", fx.center, fx.size)
         self.table = self.arm.obstacle_box("put-down table", pd.center, pd.size)
-        self.feeders = feeder_poses(assembly, [s for s in plan.steps if s.part != plan.fixture], self.layout,
-                                      options.drop_mm * mm)
+        self.drop = options.drop_mm * mm
+        self.lay_out([s for s in plan.steps if s.part != plan.fixture])
+
+    def _stands_on(self) -> np.ndarray | None:
+        """(2, 2) float or None: the xy box the fixture holds up (:func:`glare.cell.layout.footprint`):
+        the points on the assembly's lowest plane (within the allowance) of the parts that
+        stay or are lifted off it. A part that slides off along the plane leaves out of
+        it: under its removal's end the fixture would still touch it. None: none of them."""
+        lifted = [p for s in self.plan.steps for p in s.parts
+                  if s.part == self.plan.fixture
+                  or (s.distance + self.standoff) * float(np.asarray(s.direction)[2]) > self.allowance]
+        lifted += [u.part for u in self.plan.unremoved]
+        if not lifted:
+            return None
+        vertices = np.vstack([self.assembly.part(p).vertices for p in lifted])
+        return footprint(vertices, float(self.assembly.bounds[0, 2]), self.allowance)
+
+    def lay_out(self, steps: Sequence[Step]) -> None:
+        """Feeder poses and slots on the table for `steps` and their grasps (:func:`_slots`).
+
+        Raises
+        ------
+        ConfigError
+            When they do not fit the table.
+        """
+        slots = _slots(self.assembly, steps, self.layout, self.drop, self.plan.hands)
+        self.feeders = {p: pose for p, (pose, _, _) in slots.items()}
+        self.slots = {p: (lo, hi) for p, (_, lo, hi) in slots.items()}
 
     # ---- Cartesian paths ----
 
@@ -311,19 +390,20 @@ class _Builder:
         """The step's feeder pose for `grasp`: its slot's, or turned in the slot for another grasp."""
         planned = self.feeders[step.part]
         rotation = _downward(grasp)
-        if np.allclose(rotation, planned[:3, :3]):
+        if np.allclose(rotation, planned[:3, :3]) and grasp == step.grasp:
             return planned
-        vertices = np.vstack([self.assembly.part(p).vertices for p in step.parts])
-        slot = vertices @ planned[:3, :3].T + planned[:3, 3]
-        turned = vertices @ rotation.T
-        lo, hi = slot.min(axis=0), slot.max(axis=0)
-        size, need = hi - lo, np.ptp(turned, axis=0)
-        if np.any(need[:2] > size[:2] + self.layout.gap):
+        lo, hi = self.slots[step.part]
+        try:
+            hand = self.plan.hand(grasp.tool)
+        except KeyError:
+            hand = None
+        t_lo, t_hi = _footprint(self.assembly, step, rotation, grasp, hand)
+        if np.any((t_hi - t_lo)[:2] > (hi - lo)[:2] + self.layout.gap):
             return _Failure("put-down: turned for this grasp, the part does not fit its place on the table")
         pose = np.eye(4)
         pose[:3, :3] = rotation
-        center = (turned.min(axis=0) + turned.max(axis=0)) / 2
-        pose[:3, 3] = [(lo[0] + hi[0]) / 2 - center[0], (lo[1] + hi[1]) / 2 - center[1], lo[2] - turned.min(axis=0)[2]]
+        center = (t_lo + t_hi) / 2
+        pose[:3, 3] = [(lo[0] + hi[0]) / 2 - center[0], (lo[1] + hi[1]) / 2 - center[1], lo[2] - t_lo[2]]
         return pose
 
     def paths(self, step: Step, grasp: Grasp, in_place: Sequence[str], q_seed: np.ndarray, *,
@@ -484,29 +564,34 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
                 removed.update(step.parts)
         return out
 
-    steps = list(plan.steps)
-    chosen = reach(steps)
-    # A step the arm reaches only with a grasp that turns its part out of its slot: lay the
-    # table out again for the grasps that work (and those), and keep that where fewer fail.
-    unfitted = {p: r.unfitted for p, r in chosen.items() if isinstance(r, _Failure) and r.unfitted is not None}
-    if unfitted:
+    def settled(steps: Sequence[Step], baseline: int | None = None) -> dict[str, _Paths | _Failure | str]:
+        """`reach` of `steps`; where a step is reached only with a grasp that turns its part
+        out of its slot, the table laid out again for the grasps that work (and those), kept
+        where fewer steps than `baseline` (default: than with the layout as it is) fail."""
+        chosen = reach(steps)
+        baseline = _count_unreachable(chosen) if baseline is None else baseline
+        unfitted = {p: r.unfitted for p, r in chosen.items() if isinstance(r, _Failure) and r.unfitted is not None}
+        if not unfitted:
+            return chosen
         laid = [replace(s, grasp=chosen[s.part].grasp if isinstance(chosen[s.part], _Paths)
                         else unfitted.get(s.part, s.grasp)) for s in steps if s.part != plan.fixture]
+        kept = (builder.feeders, builder.slots, dict(cache))
         try:
-            feeders = feeder_poses(assembly, laid, builder.layout, options.drop_mm / mm_per_unit(assembly.units))
+            builder.lay_out(laid)
         except ConfigError:
-            feeders = None
-        if feeders is not None:
-            kept, builder.feeders = (builder.feeders, dict(cache)), feeders
-            cache.clear()
-            again = reach(steps)
-            if _count_unreachable(again) < _count_unreachable(chosen):
-                chosen = again
-            else:
-                builder.feeders = kept[0]
-                cache.clear()
-                cache.update(kept[1])
-    steps, chosen = _reordered(plan, steps, chosen, reach)
+            return chosen  # the grasps that work do not fit the table: keep the layout
+        cache.clear()
+        again = reach(steps)
+        if _count_unreachable(again) < baseline:
+            return again
+        builder.feeders, builder.slots = kept[0], kept[1]
+        cache.clear()
+        cache.update(kept[2])
+        return chosen
+
+    steps = list(plan.steps)
+    chosen = settled(steps)
+    steps, chosen = _reordered(plan, assembly, steps, chosen, settled, grasps is not None)
     timings["reach_s"] = time.perf_counter() - t0
     if [s.part for s in steps] != [s.part for s in plan.steps]:
         plan = plan.reordered([s.part for s in steps])
@@ -655,32 +740,67 @@ def _count_unreachable(result: dict) -> int:
     return sum(isinstance(r, _Failure) for r in result.values())
 
 
-def _reordered(plan: Plan, steps: list[Step], chosen: dict, reach) -> tuple[list[Step], dict]:
-    """Postpone each step a part in place gets in the way of until after that part's step,
-    where the precedences allow it and fewer steps stay unreachable."""
+def _box_gap(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> float:
+    """Distance between two axis-aligned boxes ``(lo (3,), hi (3,))``; 0 where they touch."""
+    return float(np.linalg.norm(np.maximum(0.0, np.maximum(a[0] - b[1], b[0] - a[1]))))
+
+
+def _reorders(plan: Plan, steps: list[Step], pos: int, failure: _Failure, boxes: dict) -> list[list[Step]]:
+    """Orders to try for the unreachable step at `pos`: it postponed until after a later step,
+    or that step brought forward to just before it. The later step whose part got in the arm's
+    way comes first; then the later steps nearest to it (their bounding boxes' gap), up to
+    ``_REORDER_NEIGHBOURS``: a hand or a link that finds no way past the parts in place
+    (no grasp clear of them, links or a pad on them) may find one once a neighbour is gone."""
+    step = steps[pos]
+    owner = {p: s.part for s in plan.steps for p in s.parts}
+    later = [k for k in range(pos + 1, len(steps)) if steps[k].part != plan.fixture]
+    first = [k for k in later if failure.blocker is not None and steps[k].part == owner.get(failure.blocker)]
+    rest = sorted((k for k in later if k not in first), key=lambda k: _box_gap(boxes[step.part], boxes[steps[k].part]))
+    out = []
+    for k in first + rest[:_REORDER_NEIGHBOURS]:
+        out.append(steps[:pos] + steps[pos + 1:k + 1] + [step] + steps[k + 1:])  # postponed after steps[k]
+        out.append(steps[:pos] + [steps[k]] + steps[pos:k] + steps[k + 1:])      # steps[k] brought before it
+    return out
+
+
+def _reordered(plan: Plan, assembly: Assembly, steps: list[Step], chosen: dict, settled,
+               other_grasps: bool) -> tuple[list[Step], dict]:
+    """The order with the fewest unreachable steps that moving one step at a time finds
+    (:func:`_reorders`), where the precedences allow it: a step the arm cannot do in one
+    state is tried after a neighbour has gone, or with that neighbour gone first.
+
+    Without `other_grasps` (a grasp source that offers grasps clear of the parts in place)
+    only a step a part in place got in the way of is moved: a grasp out of the arm's reach
+    stays so in any state. At most ``_REORDER_TRIES`` orders are checked, each by
+    ``settled(order, baseline)`` (the reach of `order`, the table laid out again where that
+    leaves fewer than `baseline` steps unreachable)."""
     from ..optimization.precedence import precedence_matrix, respects
 
     index = {s.part: i for i, s in enumerate(plan.steps)}
     before, _ = precedence_matrix(plan.steps, plan.interfering)
-    owner = {p: s.part for s in plan.steps for p in s.parts}
-    tried = set()
+    boxes = {}
+    for s in plan.steps:
+        v = np.vstack([assembly.part(p).vertices for p in s.parts])
+        boxes[s.part] = (v.min(axis=0), v.max(axis=0))
+    tried: set[tuple[str, ...]] = {tuple(s.part for s in steps)}
     while _count_unreachable(chosen):
         better = None
         for pos, step in enumerate(steps):
             failure = chosen[step.part]
-            if not isinstance(failure, _Failure) or failure.blocker not in owner \
-                    or owner[failure.blocker] == plan.fixture:  # the fixture's part never leaves
+            if not isinstance(failure, _Failure) or (failure.blocker is None and not other_grasps):
                 continue
-            later = [k for k, s in enumerate(steps) if s.part == owner[failure.blocker]]
-            if not later or later[0] <= pos or (step.part, failure.blocker) in tried:
-                continue
-            tried.add((step.part, failure.blocker))
-            candidate = steps[:pos] + steps[pos + 1:later[0] + 1] + [step] + steps[later[0] + 1:]
-            if not respects([index[s.part] for s in candidate], before):
-                continue
-            result = reach(candidate)
-            if _count_unreachable(result) < _count_unreachable(chosen):
-                better = (candidate, result)
+            for candidate in _reorders(plan, steps, pos, failure, boxes):
+                if len(tried) > _REORDER_TRIES:
+                    return steps, chosen
+                key = tuple(s.part for s in candidate)
+                if key in tried or not respects([index[p] for p in key], before):
+                    continue
+                tried.add(key)
+                result = settled(candidate, _count_unreachable(chosen))
+                if _count_unreachable(result) < _count_unreachable(chosen):
+                    better = (candidate, result)
+                    break
+            if better is not None:
                 break
         if better is None:
             break
