@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import trimesh
 
 from glare.cell.layout import ArmPlacement, CellLayout, Slab
@@ -10,7 +11,7 @@ from glare.model.assembly import Assembly, Part
 from glare.model.hand import Grasp, ParallelGripper
 from glare.model.plan import Plan, Step
 
-__all__ = ["box", "grasp", "wall_scene", "layout", "SIDE", "TOP"]
+__all__ = ["box", "grasp", "wall_scene", "layout", "SIDE", "TOP", "top_task"]
 
 
 def box(name: str, lo, hi) -> Part:
@@ -52,3 +53,17 @@ def wall_scene(target_grasp: Grasp = SIDE) -> tuple[Assembly, Plan]:
         Step(1, "wall", 0, "free", (0, 0, 1), 130.0, tool="gripper")),
         fixture="wall", hands=(ParallelGripper(),), executable=True)
     return assembly, plan
+
+
+@pytest.fixture(scope="session")
+def top_task():
+    """``(assembly, plan, task, planned)``: the wall scene with the post grasped from above,
+    built into an assembly task in :func:`layout` (every step reachable)."""
+    pytest.importorskip("pinocchio")
+    pytest.importorskip("toppra")
+    from glare.cell.task import build_task
+    from glare.optimization import default_robot
+
+    assembly, plan = wall_scene(TOP)
+    task, planned = build_task(plan, assembly, layout(), default_robot())
+    return assembly, plan, task, planned

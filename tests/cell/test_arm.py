@@ -7,9 +7,10 @@ import pytest
 
 pytest.importorskip("pinocchio")
 
-from glare.cell.arm import Arm  # noqa: E402
+from glare.cell.arm import Arm, flange_pose  # noqa: E402
 from glare.cell.layout import ArmPlacement  # noqa: E402
 from glare.errors import ConfigError  # noqa: E402
+from glare.model.hand import ParallelGripper  # noqa: E402
 
 
 @pytest.fixture(scope="module", params=["panda", "ur5"])
@@ -72,3 +73,18 @@ def test_links_collide_with_a_box_through_them(arm):
 def test_unknown_model_is_a_config_error():
     with pytest.raises(ConfigError, match="panda"):
         Arm(ArmPlacement("kuka", (0.0, 0.0, 0.0)))
+
+
+def test_ik_reaches_a_target_whose_solution_folds_a_joint_to_its_limit():
+    # The hand level at 312 mm out and 152 mm up, jaws vertical, pointing away from the base:
+    # the Panda reaches it with its elbow (joint 4) folded to its limit. Clipping alone stalls
+    # half a millimetre short there; a joint held at its limit must drop out of the step.
+    arm = Arm(ArmPlacement("panda", (0.0, 0.0, 0.0)), "mm")
+    tcp = np.eye(4)
+    tcp[:3, :3] = np.column_stack([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
+    tcp[:3, 3] = (311.9, 13.6, 152.0)
+    target = flange_pose(tcp, ParallelGripper())
+    result = arm.ik(target, n_random=16)
+    assert result.ok, result.reason("mm")
+    assert np.isclose(result.q[3], arm.lower[3])  # at the limit, not past it
+    assert np.linalg.norm(arm.fk(result.q)[:3, 3] - target[:3, 3]) < 0.1

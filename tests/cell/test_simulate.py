@@ -13,20 +13,17 @@ pytest.importorskip("toppra")
 pytest.importorskip("mujoco._specs")
 
 from glare.cell.arm import Arm  # noqa: E402
-from glare.cell.task import build_task  # noqa: E402
 from glare.cli import main  # noqa: E402
 from glare.io.task_json import write_task  # noqa: E402
 from glare.model.assembly import Assembly  # noqa: E402
-from glare.optimization import default_robot  # noqa: E402
 from glare.verify.physics import replay  # noqa: E402
 
-from .conftest import TOP, box, layout, wall_scene  # noqa: E402
+from .conftest import box, layout  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def scene():
-    assembly, plan = wall_scene(TOP)
-    task, _ = build_task(plan, assembly, layout(), default_robot())
+def scene(top_task):
+    assembly, _, task, _ = top_task
     return assembly, task
 
 
@@ -75,11 +72,10 @@ def test_glare_simulate_exit_codes(scene, tmp_path):
     assert main(["simulate", str(folder), str(path), "--no-gif"]) == 1
 
 
-def test_the_plan_report_shows_the_replay(scene, tmp_path):
+def test_the_plan_report_shows_the_replay(top_task, tmp_path):
     from glare.report.plan_report import write_plan_report
 
-    assembly, task = scene
-    _, plan = wall_scene(TOP)
+    assembly, plan, task, _ = top_task
     index = write_plan_report(assembly, plan, tmp_path, width=160, height=120, task=task)
     assert (tmp_path / "replay.gif").stat().st_size > 0
     assert "replay.gif" in index.read_text()

@@ -23,13 +23,6 @@ from glare.optimization import default_robot  # noqa: E402
 from .conftest import SIDE, TOP, box, grasp, layout, wall_scene  # noqa: E402
 
 
-@pytest.fixture(scope="module")
-def top_task():
-    assembly, plan = wall_scene(TOP)
-    task, planned = build_task(plan, assembly, layout(), default_robot())
-    return assembly, plan, task, planned
-
-
 def test_every_step_reachable_and_within_the_limits(top_task, tmp_path):
     assembly, plan, task, planned = top_task
     assert planned.executable and task.executable

@@ -19,7 +19,8 @@ arm must reach is that pose moved back by the flange offset along its approach
 Inverse kinematics
 ------------------
 Damped least squares on the flange's SE(3) error (Pinocchio's ``log6``, in the flange's own
-frame), joints clipped to their limits after every step, from several seeds (the previous
+frame), joints clipped to their limits after every step (a joint held at its limit drops out
+of the step's solve, so the others still close the error), from several seeds (the previous
 solution along a path, the ready pose, then random configurations from a seeded generator).
 A target no seed reaches is explained by a second, position-only solve from the best seed:
 when even the position is out of reach, the reason says by how much (:attr:`IKResult.reason`).
@@ -253,6 +254,13 @@ class Arm:
                 jac = pin.computeFrameJacobian(self.model, self.data, q, self._flange, pin.ReferenceFrame.LOCAL)
                 err = error
             step = jac.T @ np.linalg.solve(jac @ jac.T + _DAMPING * np.eye(len(err)), err)
+            # A joint at its limit that the step pushes further stays there: solve again with
+            # the others only, or the clipped step stalls short of a target they can reach.
+            pinned = ((q <= self.lower) & (step < 0)) | ((q >= self.upper) & (step > 0))
+            if pinned.any() and not pinned.all():
+                free = jac[:, ~pinned]
+                step = np.zeros_like(step)
+                step[~pinned] = free.T @ np.linalg.solve(free @ free.T + _DAMPING * np.eye(len(err)), err)
             largest = np.abs(step).max()
             if largest > _MAX_STEP_RAD:
                 step *= _MAX_STEP_RAD / largest

@@ -160,6 +160,9 @@ class _Failure:
     #: a grasp the arm reaches at the assembly whose part, turned for it, does not fit the
     #: slot laid out for the step's own grasp: it may work once the table is laid out for it
     unfitted: Grasp | None = None
+    #: the arm reached the path's start and lost it further on, where another solution at
+    #: the start (another elbow or wrist configuration) may follow it through
+    along: bool = False
 
 
 def removal_offset(step: Step) -> np.ndarray:
@@ -352,8 +355,8 @@ class _Builder:
             first = first or result
             if result.blocker is not None or " out of reach " in result.reason:
                 break  # a part in the way or a target out of reach: another start does not help
-            if not measure and "no joint solution" in result.reason:
-                break  # an alternative grasp (see _reach_step): not worth more random starts
+            if not measure and "no joint solution" in result.reason and not result.along:
+                break  # an alternative grasp the arm does not reach at all: not worth more starts
         return first
 
     def _chain(self, legs, hand, seeds, seed, measure) -> list[np.ndarray] | _Failure:
@@ -368,7 +371,7 @@ class _Builder:
                 if q is not None and not result.ok:  # lost the path: try every seed, then judge the jump
                     result = self.arm.ik(flange, [q], seed=seed, measure=measure)
                 if not result.ok:
-                    return _Failure(f"{what}: {result.reason(self.assembly.units)}")
+                    return _Failure(f"{what}: {result.reason(self.assembly.units)}", along=q is not None)
                 if q is not None and np.abs(result.q - q).max() > self.options.max_joint_step_rad:
                     travelled = np.linalg.norm(tcp[:3, 3] - tcps[0][:3, 3])
                     return _Failure(f"{what}: the arm would flip its configuration {travelled:.0f} "
