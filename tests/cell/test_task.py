@@ -194,3 +194,18 @@ def test_a_step_no_grasp_reaches_in_its_state_is_moved_after_its_neighbour():
     step = next(s for s in task.steps if s.part == "target")
     assert not step.reachable and step.reason.startswith("no grasp")
     assert planned.executable is False
+
+
+def test_the_shipped_cell_two_metres_off_says_by_how_much():
+    # The shipped cell (frame "bounds") with its arm standing 2 m from the bounds' centre.
+    from glare.cell.layout import default_layout
+
+    assembly, plan = wall_scene(TOP)
+    half_depth = (assembly.bounds[1, 0] - assembly.bounds[0, 0]) / 2
+    far = replace(default_layout(), arm_standoff=2000.0 - half_depth)
+    task, planned = build_task(plan, assembly, far, default_robot())
+    step = next(s for s in task.steps if s.part == "target")
+    match = re.fullmatch(r"pre-grasp: out of reach by (\d+) mm", step.reason)
+    assert not step.reachable and match
+    assert 1000 < int(match.group(1)) < 1700
+    assert not task.executable and planned.executable is False

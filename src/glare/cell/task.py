@@ -51,17 +51,21 @@ their grasp comes in from above (a kitting nest holds them so), laid out in rows
 the deepest first, ``gap`` apart, their lowest point ``drop`` above the table's top (the
 hand lets go just above it), or higher where the hand's pads reach below the part (a part
 thinner than the pads are long rests on a nest narrower than the jaws' gap, so the pads stay
-``drop`` above the table). Each slot is as wide as the part and the pads and fingers beside it. A step that takes another grasp has its parts turned for that
-grasp in the same place, where they fit it (a gap's width more at most); where the only grasps
-the arm reaches turn a part out of its place, the table is laid out again for the grasps that
-work, and kept where fewer steps stay unreachable. Parts already on the
-table are not obstacles for the arm (they lie apart by the gap), and a layout that does not
-fit the table is refused.
+``drop`` above the table). Each slot is as wide as the part and the pads and fingers beside
+it. A step that takes another grasp has its parts turned for that grasp in the same place,
+where they fit it (a gap's width more at most); where the only grasps the arm reaches turn
+a part out of its place, the table is laid out again for the grasps that work, and kept
+where fewer steps stay unreachable. Parts already on the table are not obstacles for the
+arm (they lie apart by the gap, beyond the pads' room), and a layout that does not fit the
+table is refused.
 
 The fixture
 -----------
 The plan's fixture part (``Plan.fixture``) stays clamped: its step has no motion and is
-marked reachable, "held by the fixture".
+marked reachable, "held by the fixture". With the layout's ``fixture_footprint`` the fixture
+stands under the points on the assembly's lowest plane of the parts that stay or are lifted
+off it (a part that slides off along the plane would still touch it at its removal's end),
+or under the whole bounds where there are none (:meth:`_Builder._stands_on`).
 """
 
 from __future__ import annotations
