@@ -205,6 +205,13 @@ class CellLayout:
                            (min(fixture.size[0], float(span[0])), min(fixture.size[1], float(span[1])),
                             fixture.size[2]))
         putdown = replace(self.putdown, position=tuple(np.asarray(self.putdown.position) + shift))
+        if self.frame == "bounds" and self.arm_standoff is not None:
+            # Not beside the assembly: its edge towards it no further than the near side, so
+            # the links that reach low at the assembly do not meet it, nor the assembly's
+            # parts the links that reach for the table's front.
+            front = putdown.position[0] + putdown.size[0] / 2 - (-half_depth)
+            if front > 0:
+                putdown = replace(putdown, position=(putdown.position[0] - front, *putdown.position[1:]))
         return replace(self, arm=replace(self.arm, base=point(np.asarray(self.arm.base) + shift), base_rpy_deg=rpy),
                        putdown=slab(putdown), fixture=fixture, gap=self.gap * k,
                        frame="assembly", units=units, long_side=False, fixture_within=False,
