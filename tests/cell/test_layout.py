@@ -46,8 +46,9 @@ def test_long_side_turns_the_cell_to_face_a_long_assembly():
     assert placed.arm.base_pose[:3, 0] == pytest.approx([0.0, 1.0, 0.0], abs=1e-12)
     (sx, sy, sz), (px, py, _) = layout.putdown.size, layout.putdown.position
     assert placed.putdown.size == pytest.approx((sy, sx, sz))
-    moved = near - layout.arm.base[0]  # the table keeps its place beside the arm
-    assert placed.putdown.position[:2] == pytest.approx((100.0 - py, px + moved))
+    # Beside the arm, its edge towards the assembly no further than the near side (y = -10).
+    assert placed.putdown.position[0] == pytest.approx(100.0 - py)
+    assert placed.putdown.position[1] + placed.putdown.size[1] / 2 <= -10.0 + 1e-9
     long_y = long_x[:, [1, 0, 2]]
     assert layout.placed(long_y, "mm").arm.base == pytest.approx((near, 100.0, 0.0))  # already faces it
     assert placed.fixture.size[:2] == pytest.approx((160.0, 20.0))  # no wider than the 200 x 20 bounds
@@ -61,8 +62,11 @@ def test_the_arm_stands_off_the_near_side_whatever_the_depth():
         bounds = np.array([[0.0, -50.0, 0.0], [depth, 50.0, 80.0]])
         placed = layout.placed(bounds, "mm")
         assert placed.arm.base[0] == pytest.approx(-layout.arm_standoff)
+        # The table moves with the arm and stays behind the near side (x = 0), not beside
+        # the assembly where the links reach low for it.
+        assert placed.putdown.position[0] + placed.putdown.size[0] / 2 <= 1e-9
         assert placed.putdown.position[0] - placed.arm.base[0] == pytest.approx(
-            layout.putdown.position[0] - layout.arm.base[0])
+            layout.arm_standoff - layout.putdown.size[0] / 2)
     # Without a standoff the base stays where arm.base puts it, from the bottom centre.
     data = _shipped()
     del data["arm"]["standoff"]

@@ -135,7 +135,8 @@ class CellLayout:
         With frame ``bounds``: the arm's base stands this far from the assembly's near side
         (along the arm's facing, after the long-side turn) instead of at ``arm.base``'s x, so
         a deep assembly does not push its far side out of the arm's reach; the put-down table
-        moves with the arm.
+        moves with the arm, and back where its edge towards the assembly would pass the near
+        side (beside the assembly, the links that reach low there would meet it).
     units : str
         Unit of every position, size and gap here.
     source : str
