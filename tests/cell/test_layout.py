@@ -44,7 +44,7 @@ def test_long_side_turns_the_cell_to_face_a_long_assembly():
     near = -10.0 - layout.arm_standoff
     assert placed.arm.base == pytest.approx((100.0, near, 0.0))
     assert placed.arm.base_pose[:3, 0] == pytest.approx([0.0, 1.0, 0.0], abs=1e-12)
-    (sx, sy, sz), (px, py, _) = layout.putdown.size, layout.putdown.position
+    (sx, sy, sz), (_, py, _) = layout.putdown.size, layout.putdown.position
     assert placed.putdown.size == pytest.approx((sy, sx, sz))
     # Beside the arm, its edge towards the assembly no further than the near side (y = -10).
     assert placed.putdown.position[0] == pytest.approx(100.0 - py)
