@@ -4,13 +4,14 @@ import numpy as np
 import pytest
 import trimesh
 
-from glare.cell.grasps import Holder, grasp_candidates
+from glare.cell.grasps import Holder, grasp_candidates, hexagon, socket_grasp
 from glare.cell.tools import default_cell
 from glare.geometry.sweep import CollisionWorld
-from glare.model import Assembly, Part
+from glare.model import Assembly, Grasp, Part, Plan, Step
 from glare.model.hand import ToolKind
 from glare.model.relation import RelationalModel
 from glare.planning import plan
+from glare.verify import validate
 
 
 def _box(name, size, at) -> Part:
@@ -133,16 +134,23 @@ def test_glare_plan_exits_3_for_a_plan_no_cell_can_run(tmp_path, capsys):
     assert main(["validate", str(folder), str(out)]) == 0
 
 
-def test_twist_steps_keep_the_screwdriver_and_groups_get_a_grasp_on_the_unit():
+def test_twist_steps_keep_a_driving_tool_and_groups_get_a_grasp_on_the_unit():
     from glare import examples
 
     bolted = plan(examples.load("bolted_plate"), examples.truth("bolted_plate"), cell=default_cell())
     twists = [s for s in bolted.steps if any(p.type == "twist" for p in s.primitives)]
     assert len(twists) == 4
     for step in twists:
-        assert step.grasp.tool == "screwdriver" and step.grasp.kind is ToolKind.SCREWDRIVER
-        # The bit comes down onto the head along the screw's axis, against the way it leaves.
+        # A hexagon head takes the socket, any other head the screwdriver's bit.
+        has_hexagon = hexagon(examples.load("bolted_plate").part(step.part)) is not None
+        kind = ToolKind.SOCKET if has_hexagon else ToolKind.SCREWDRIVER
+        assert step.grasp.kind is kind and step.grasp.tool == kind.value
+        # The tool comes down onto the head along the screw's axis, against the way it leaves.
         assert step.grasp.approach @ np.asarray(step.direction) == pytest.approx(-1.0)
+    assert validate(examples.load("bolted_plate"), bolted).valid
+    without = plan(examples.load("bolted_plate"), examples.truth("bolted_plate"),
+                   cell=default_cell().without("socket"))
+    assert all(s.grasp.kind is ToolKind.SCREWDRIVER for s in without.steps if s.part in {t.part for t in twists})
     assert bolted.executable
     links = plan(examples.load("interlocked"), RelationalModel(), groups=True, cell=default_cell())
     unit = next(s for s in links.steps if s.is_group)
@@ -203,3 +211,133 @@ def test_a_bit_finds_no_drive_in_a_bore_wider_than_itself():
 def _union(a, b):
     mesh = a.union(b, engine="manifold")
     return mesh.vertices, mesh.faces
+
+
+# -- the socket (nut runner) ---------------------------------------------------------------
+
+
+def _nut_on_bolt(*extra: Part, nut_height=6.5, across_flats=13.0, bolt_above=4.0) -> Assembly:
+    """An M8 hexagon nut (13 mm across flats) on a bolt through a 10 mm plate, its round head below."""
+    plate = trimesh.creation.box((100, 100, 10))
+    plate.apply_translation((0, 0, 5))
+    hole = trimesh.creation.cylinder(radius=4.0, height=30, sections=48)
+    plate = plate.difference(hole, engine="manifold")
+    shaft = trimesh.creation.cylinder(radius=4.0, height=15 + nut_height + bolt_above, sections=48)
+    shaft.apply_translation((0, 0, -5 + (15 + nut_height + bolt_above) / 2))
+    head = trimesh.creation.cylinder(radius=7.0, height=5.0, sections=48)
+    head.apply_translation((0, 0, -2.5))
+    bolt = shaft.union(head, engine="manifold")
+    nut = trimesh.creation.cylinder(radius=across_flats / np.sqrt(3.0), height=nut_height, sections=6)
+    nut = nut.difference(trimesh.creation.cylinder(radius=4.0, height=2 * nut_height, sections=48), engine="manifold")
+    nut.apply_translation((0, 0, 10 + nut_height / 2))
+    parts = [Part("plate", plate.vertices, plate.faces), Part("bolt", bolt.vertices, bolt.faces),
+             Part("nut", nut.vertices, nut.faces)]
+    return Assembly("nut", tuple(parts) + extra)
+
+
+def _socket_only():
+    return default_cell().without("parallel").without("suction").without("screwdriver")
+
+
+def test_a_hexagon_nut_is_found_with_its_axis_and_flats():
+    found = hexagon(_nut_on_bolt().part("nut"))
+    assert found is not None
+    assert abs(found.axis @ [0, 0, 1]) == pytest.approx(1.0, abs=1e-6)
+    assert found.across_flats == pytest.approx(13.0, abs=1e-6)
+    assert sorted(abs(x) for x in found.span) == pytest.approx([10.0, 16.5], abs=1e-6)
+    # A round part has none, and neither has a plain block (four sides, not six).
+    assert hexagon(_nut_on_bolt().part("bolt")) is None
+    assert hexagon(_box("block", (13, 13, 6), (0, 0, 0))) is None
+
+
+def test_a_nut_on_a_bolt_gets_a_socket_the_checker_accepts():
+    assembly = _nut_on_bolt()
+    result = plan(assembly, RelationalModel(), cell=_socket_only())
+    step = result.step("nut")
+    assert result.steps[0].part == "nut"
+    grasp = step.grasp
+    assert grasp is not None and grasp.kind is ToolKind.SOCKET and grasp.tool == "socket"
+    assert grasp.width == pytest.approx(13.0)  # the rack's 13 mm socket
+    assert grasp.approach @ [0, 0, 1] == pytest.approx(-1.0)  # slides on from above, where the nut goes
+    # Its mouth stays off the plate; the bolt end (4 mm above the nut) fits inside the socket.
+    assert 10.0 < grasp.pose[2, 3] < 16.5
+    report = validate(assembly, result)
+    assert not [f for f in report.failures if f.reason == "grasp"], report
+    assert report.checks["grasps"]["checked"] >= 1
+
+
+def test_a_twisted_nut_takes_the_socket_before_the_screwdriver():
+    assembly = _nut_on_bolt()
+    world = CollisionWorld(assembly)
+    holder = Holder(assembly, default_cell(), world)
+    hold = holder.hold(["nut"], [0, 0, 1], assembly.names, twist=True)
+    assert hold.grasp is not None and hold.grasp.kind is ToolKind.SOCKET
+    # Without the runner the bit finds no drive in the nut's bore.
+    no_socket = Holder(assembly, default_cell().without("socket"), world)
+    hold = no_socket.hold(["nut"], [0, 0, 1], assembly.names, twist=True)
+    assert hold.grasp is None and "no drive" in hold.reason
+
+
+def test_no_socket_for_a_nut_too_deep_on_its_bolt_or_off_the_rack():
+    # A bolt end standing 45 mm out of the nut reaches the drive behind the 40 mm socket.
+    long_bolt = _nut_on_bolt(bolt_above=45.0)
+    hold = Holder(long_bolt, _socket_only(), CollisionWorld(long_bolt)).hold(["nut"], [0, 0, 1], long_bolt.names)
+    assert hold.grasp is None and "bolt" in hold.blockers
+    # 13.6 mm across flats: the 13 mm socket is too small, the 14 mm one too loose.
+    odd = _nut_on_bolt(across_flats=13.6)
+    hold = Holder(odd, _socket_only(), CollisionWorld(odd)).hold(["nut"], [0, 0, 1], odd.names, twist=True)
+    assert hold.grasp is None and "no socket" in hold.reason
+
+
+def test_a_socket_beside_a_wall_is_refused_by_planner_and_checker():
+    # A wall 1 mm off one of the nut's corners: inside the socket's wall.
+    wall = _box("wall", (4, 40, 20), (13.0 / np.sqrt(3.0) + 1.0 + 2.0, 0, 20))
+    assembly = _nut_on_bolt(wall)
+    runner = default_cell().socket
+    grasp = socket_grasp(assembly.part("nut"), runner, np.array([0.0, 0.0, 1.0]))
+    assert isinstance(grasp, Grasp)
+    hold = Holder(assembly, _socket_only(), CollisionWorld(assembly)).hold(["nut"], [0, 0, 1], assembly.names)
+    assert hold.grasp is None and "wall" in hold.blockers and "socket" in hold.reason
+    steps = [Step(index=0, part="nut", level=0, sdof="free", direction=(0.0, 0.0, 1.0), distance=200.0, grasp=grasp)]
+    forced = Plan("nut", "", tuple(assembly.names), False, tuple(steps), hands=(runner,))
+    failures = [f for f in validate(assembly, forced).failures if f.reason == "grasp"]
+    assert failures and failures[0].hit == ("wall",) and "socket" in failures[0].detail
+
+
+def test_a_pin_in_the_socket_corner_is_seen_past_the_box_tube():
+    # A thin pin beside a flat, inside the rectangle the socket's boxes leave open but inside
+    # the socket's real walls: the corner prisms see it, as the checker's exact walls do.
+    assembly = _nut_on_bolt()
+    runner = default_cell().socket
+    grasp = socket_grasp(assembly.part("nut"), runner, np.array([0.0, 0.0, 1.0]))
+    at = grasp.pose[:3, :3] @ [5.0, 6.5, 0.0]
+    pin = trimesh.creation.cylinder(radius=0.3, height=6.0, sections=16)
+    pin.apply_translation((at[0], at[1], 13.0))
+    assembly = _nut_on_bolt(Part("pin", pin.vertices, pin.faces))
+    inside_tube = [b for b in runner.boxes(grasp.width) if b.name.startswith("socket")]
+    local = (np.array([at[0], at[1], 13.0]) - grasp.pose[:3, 3]) @ grasp.pose[:3, :3]
+    assert not any(np.all(np.abs(local - b.center) <= b.half_extents) for b in inside_tube)
+    hold = Holder(assembly, _socket_only(), CollisionWorld(assembly)).hold(["nut"], [0, 0, 1], assembly.names)
+    assert hold.grasp is None and "pin" in hold.blockers
+    steps = [Step(index=0, part="nut", level=0, sdof="free", direction=(0.0, 0.0, 1.0), distance=200.0, grasp=grasp)]
+    forced = Plan("nut", "", tuple(assembly.names), False, tuple(steps), hands=(runner,))
+    failures = [f for f in validate(assembly, forced).failures if f.reason == "grasp"]
+    assert failures and failures[0].hit == ("pin",)
+
+
+def test_grasps_whose_hand_enters_the_part_itself_are_dropped_once():
+    # An L-shaped part: the pads of many pinches across its foot would cut through its upright.
+    foot = trimesh.creation.box((60, 30, 10))
+    foot.apply_translation((0, 0, 15))
+    upright = trimesh.creation.box((10, 30, 50))
+    upright.apply_translation((-25, 0, 45))
+    ell = foot.union(upright, engine="manifold")
+    base = _box("base", (300, 300, 10), (0, 0, 5))
+    assembly = Assembly("ell", (base, Part("ell", ell.vertices, ell.faces)))
+    world = CollisionWorld(assembly)
+    holder = Holder(assembly, default_cell().without("suction"), world)
+    raw = grasp_candidates(assembly.part("ell"), default_cell().without("suction"))
+    kept = holder.candidates("ell").grasps
+    assert 0 < len(kept) < len(raw.grasps)
+    for g in kept:
+        assert holder._first_hit(("probe", id(g)), holder._static(g, "ell"), frozenset(["ell"]), "ell") is None

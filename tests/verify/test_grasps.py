@@ -9,7 +9,7 @@ import manifold3d
 import numpy as np
 import pytest
 
-from glare.model import Assembly, Grasp, ParallelGripper, Part, SuctionCup
+from glare.model import Assembly, Grasp, NutRunner, ParallelGripper, Part, SuctionCup
 from glare.verify import validate
 
 from .shapes import box, plan_of, step
@@ -142,3 +142,57 @@ def _hull_faces(vertices):
                      vertices[faces[:, 0]] - centre) < 0
     faces[flip] = faces[flip][:, ::-1]
     return faces
+
+
+# -- the socket (nut runner) ---------------------------------------------------------------
+
+
+def _nut_assembly(across_flats=13.0, round_nut=False) -> Assembly:
+    """A 6.5 mm hexagon nut (or a round collar as wide as its flats) on a 10 mm plate."""
+    import trimesh
+
+    radius = across_flats / 2.0 if round_nut else across_flats / np.sqrt(3.0)
+    nut = trimesh.creation.cylinder(radius=radius, height=6.5, sections=48 if round_nut else 6)
+    nut = nut.difference(trimesh.creation.cylinder(radius=4.0, height=20, sections=48), engine="manifold")
+    nut.apply_translation((0, 0, 13.25))
+    return Assembly("nut", (box("plate", (-50, -50, 0), (50, 50, 10)), Part("block", nut.vertices, nut.faces)))
+
+
+def _socket(width=13.0, flat_x=(0.0, 1.0, 0.0), mouth=11.3) -> Grasp:
+    """The runner's socket from above, its x axis on the flat whose normal is `flat_x`."""
+    x = np.asarray(flat_x, float)
+    z = np.array([0.0, 0.0, -1.0])
+    pose = _pose(np.column_stack([x, np.cross(z, x), z]), (0, 0, mouth))
+    contacts = [(0, 0, 13.9) + x * 6.5, (0, 0, 13.9) - x * 6.5]
+    return Grasp("socket", "socket", contacts, z, width, pose)
+
+
+def _socket_plan(assembly, grasp):
+    return _plan(assembly, grasp, hands=(NutRunner(),))
+
+
+def test_a_socket_on_the_nut_flats_is_accepted():
+    # trimesh's six-sided cylinder has a corner on +x: its flats face ±y, ±60 degrees off it.
+    assembly = _nut_assembly()
+    report = validate(assembly, _socket_plan(assembly, _socket()))
+    assert report.valid, report
+
+
+def test_a_socket_off_the_rack_or_narrower_than_the_flats_is_rejected():
+    assembly = _nut_assembly()
+    failures = _failures(validate(assembly, _socket_plan(assembly, _socket(width=13.3))))
+    assert failures and "none of" in failures[0].detail
+    # A 12 mm socket (ISO M7's) on 13 mm flats: its flats lie outside the opening.
+    failures = _failures(validate(assembly, _socket_plan(assembly, _socket(width=12.0))))
+    assert failures and "inside its opening" in failures[0].detail
+
+
+def test_a_socket_on_corners_or_on_a_round_collar_is_rejected():
+    assembly = _nut_assembly()
+    # Turned 30 degrees: the x walls would sit on corners, not on flats.
+    failures = _failures(validate(assembly, _socket_plan(assembly, _socket(flat_x=(1.0, 0.0, 0.0)))))
+    assert failures
+    # A round collar has no flats for the socket to turn.
+    collar = _nut_assembly(round_nut=True)
+    failures = _failures(validate(collar, _socket_plan(collar, _socket())))
+    assert failures and "nothing to turn" in failures[0].detail

@@ -17,6 +17,11 @@ Candidates come from the part's geometry alone, once per part (:func:`grasp_cand
   centre of mass's foot where the disc fits there.
 - **Screwdriver**: for a twist, the bit on the fastener's head along its axis
   (:meth:`Holder.hold`).
+- **Socket** (a nut runner): for a part whose outside is a hexagonal prism (a nut, a bolt's
+  hexagon head, a hexagon standoff) that leaves along the prism's axis, the smallest socket
+  of the rack that takes its flats slides on from where the part goes, over all but the
+  lowest fifth of the prism (:func:`hexagon`, :meth:`Holder.hold`). It drives a twist before
+  the screwdriver is tried, and holds a part no gripper or cup can.
 
 Ranking (``Grasp.quality``, higher is better): the contact area over the pad's (or disc's)
 area, less the lever arm of gravity about the grasp axis (the jaw axis; for a cup, about its
@@ -41,14 +46,15 @@ from shapely.ops import polylabel
 
 from ..geometry.sweep import CollisionWorld, ConvexPiece
 from ..model.assembly import Assembly, Part, SurfaceType
-from ..model.hand import Grasp, ParallelGripper, Screwdriver, SuctionCup, ToolKind
+from ..model.hand import Grasp, NutRunner, ParallelGripper, Screwdriver, SuctionCup, ToolKind
 from ..model.plan import Plan, PrimitiveType
 from ..relations.brep import plane_frame, triangle_outline
 from ..relations.mesh_patches import segment_patches
 from ..tolerances import mm_per_unit
 from .tools import Cell
 
-__all__ = ["Candidates", "grasp_candidates", "Hold", "Holder", "plan_grasps", "executable"]
+__all__ = ["Candidates", "grasp_candidates", "Hexagon", "hexagon", "socket_grasp", "Hold", "Holder", "plan_grasps",
+           "executable"]
 
 #: Approach directions per antipodal pair, evenly about the jaw axis.
 _APPROACHES = 8
@@ -70,6 +76,124 @@ _GRAVITY_UP = np.array([0.0, 0.0, 1.0])
 #: How much wider than the bit a drive may be and still take it, mm: a key runs in its socket
 #: with about a tenth of a millimetre of play (ISO 2936 keys against ISO 4762 sockets).
 _BIT_PLAY_MM = 0.1
+#: A socket takes flats up to this much narrower than its opening: ISO 691 wrench openings run
+#: about 1 % + 0.05 mm over the nominal; twice that for modelled (not measured) flats.
+_SOCKET_PLAY_SHARE, _SOCKET_PLAY_MM = 0.02, 0.1
+#: The share of a hexagon's height left below the socket's mouth, so its rim stays off the
+#: face the nut or head sits on.
+_SOCKET_MOUTH = 0.2
+#: Normals within this of 60 degree steps, and flats this close (share of the apothem) to one
+#: regular hexagon, make a hexagonal prism.
+_HEX_ANGLE = np.radians(1.0)
+_HEX_FIT = 0.01
+
+
+@dataclass(frozen=True)
+class Hexagon:
+    """A part's hexagonal prism (the outside of a nut or a bolt's head).
+
+    Attributes
+    ----------
+    axis : (3,) float
+        Unit axis of the prism.
+    centre : (3,) float
+        A point on the axis (part's units).
+    across_flats : float
+        Distance between opposite flats.
+    flat : (3,) float
+        Unit outward normal of one flat (perpendicular to `axis`).
+    span : (float, float)
+        Where along `axis` (``point @ axis``) all six flats exist.
+    """
+
+    axis: np.ndarray
+    centre: np.ndarray
+    across_flats: float
+    flat: np.ndarray
+    span: tuple[float, float]
+
+
+def hexagon(part: Part) -> Hexagon | None:
+    """The hexagonal prism of `part`'s outside: six plane faces whose outward normals lie 60
+    degrees apart round one axis, at one distance from it; the largest such hexagon, or None.
+
+    A hexagonal hole (normals pointing at the axis) is none: a socket goes round flats, not in them.
+    """
+    part = _faces(part)
+    planes = sorted((f for f in part.faces if f.surface is SurfaceType.PLANE and f.area > 0), key=lambda f: -f.area)
+    if len(planes) < 6:
+        return None
+    normals = np.array([f.direction / np.linalg.norm(f.direction) for f in planes])
+    origins = np.array([f.origin for f in planes])
+    best = None
+    tried = set()
+    for i, j in zip(*np.triu_indices(len(planes), 1)):
+        if abs(float(normals[i] @ normals[j]) - 0.5) > np.sin(_HEX_ANGLE):
+            continue
+        axis = _cross(normals[i], normals[j])
+        axis /= np.linalg.norm(axis)
+        if axis @ np.array([0.3, 0.5, 0.8]) < 0:
+            axis = -axis
+        key = tuple(np.round(axis, 3))
+        if key in tried:
+            continue
+        tried.add(key)
+        u, v = plane_frame(axis)
+        side = np.flatnonzero(np.abs(normals @ axis) < np.sin(_HEX_ANGLE))
+        angle = np.arctan2(normals[side] @ v, normals[side] @ u)
+        slot = (angle - angle[0]) / (np.pi / 3.0)
+        on = np.abs(slot - np.round(slot)) * (np.pi / 3.0) < _HEX_ANGLE
+        chosen = {}
+        for k, s_ in zip(side[on], np.round(slot[on]).astype(int) % 6):
+            chosen.setdefault(int(s_), int(k))  # the largest face of each direction
+        if len(chosen) != 6:
+            continue
+        ks = np.array([chosen[s_] for s_ in range(6)])
+        n2 = np.column_stack([normals[ks] @ u, normals[ks] @ v])
+        rhs = np.einsum("ij,ij->i", np.column_stack([origins[ks] @ u, origins[ks] @ v]), n2)
+        (cx, cy, apothem), *_ = np.linalg.lstsq(np.column_stack([n2, np.ones(6)]), rhs, rcond=None)
+        if apothem <= 0 or np.max(np.abs(n2 @ [cx, cy] + apothem - rhs)) > _HEX_FIT * apothem:
+            continue
+        lo, hi = -np.inf, np.inf
+        for k in ks:
+            f = planes[k]
+            along = part.vertices[np.unique(part.triangles[f.triangles[0]:f.triangles[1]])] @ axis
+            lo, hi = max(lo, float(along.min())), min(hi, float(along.max()))
+        if hi - lo <= 0:
+            continue
+        if best is None or apothem > best.across_flats / 2.0:
+            centre = cx * u + cy * v + lo * axis
+            best = Hexagon(axis, centre, 2.0 * float(apothem), normals[ks[0]], (lo, hi))
+    return best
+
+
+def socket_grasp(part: Part, runner: NutRunner, d: np.ndarray, *, scale: float = 1.0,
+                 found: Hexagon | None = None) -> Grasp | str:
+    """The socket of `runner` (scaled to `part`'s units; `scale` units per mm) over the hexagon
+    of `part`, which leaves along unit `d`, or why there is none.
+
+    The socket comes from where the part goes (approach ``-d``), its x walls on two opposite
+    flats, its mouth a fifth of the hexagon's height above the hexagon's lower end (or as far up
+    as its depth needs); the contacts are those flats' middles over the engaged height.
+    """
+    found = hexagon(part) if found is None else found
+    if found is None:
+        return f"no grasp: {part.name} has no hexagon"
+    a = found.axis if float(found.axis @ d) > 0 else -found.axis
+    if abs(float(found.axis @ d)) < np.cos(_HEX_ANGLE):
+        return f"no grasp: {part.name} leaves across its hexagon's axis, the {runner.name} cannot slide on"
+    opening = runner.fits(found.across_flats, _SOCKET_PLAY_SHARE * found.across_flats + _SOCKET_PLAY_MM * scale)
+    if opening is None:
+        return (f"no grasp: no socket of the {runner.name} takes {part.name}'s hexagon "
+                f"({found.across_flats / scale:.3g} mm across flats)")
+    lo, hi = sorted(float(x) * float(found.axis @ a) for x in found.span)
+    mouth = max(lo + _SOCKET_MOUTH * (hi - lo), hi - 0.9 * runner.depth)
+    base = found.centre - found.axis * float(found.centre @ found.axis)
+    tcp = base + a * mouth
+    middle = base + a * (0.5 * (mouth + hi))
+    z = -a
+    contacts = np.array([middle + found.flat * found.across_flats / 2.0, middle - found.flat * found.across_flats / 2.0])
+    return Grasp(runner.name, ToolKind.SOCKET, contacts, z, opening, _frame(_cross(z, found.flat), z, tcp), 1.0)
 
 
 @dataclass(frozen=True)
@@ -381,7 +505,7 @@ def grasp_candidates(part: Part, cell: Cell, *, up=None, units: str = "mm") -> C
     mass_kg = volume * (mm_per_unit(units) * 1e-3) ** 3 * cell.density_kg_m3
     grasps, reasons = [], []
     for hand in cell.hands.values():
-        if hand.kind is ToolKind.SCREWDRIVER:
+        if hand.kind in (ToolKind.SCREWDRIVER, ToolKind.SOCKET):
             continue
         if mass_kg > hand.payload_kg:
             reasons.append(f"heavier ({mass_kg:.2g} kg) than the {hand.name}'s payload")
@@ -392,7 +516,7 @@ def grasp_candidates(part: Part, cell: Cell, *, up=None, units: str = "mm") -> C
         grasps += sorted(found, key=lambda g: -g.quality)[:_MAX_CANDIDATES]
         if reason:
             reasons.append(reason)
-    if not cell.hands or all(h.kind is ToolKind.SCREWDRIVER for h in cell.hands.values()):
+    if not cell.hands or all(h.kind in (ToolKind.SCREWDRIVER, ToolKind.SOCKET) for h in cell.hands.values()):
         reasons.append("the cell has no gripper or suction cup")
     return Candidates(tuple(sorted(grasps, key=lambda g: -g.quality)), tuple(reasons))
 
@@ -423,7 +547,18 @@ class Hold:
 
 def _piece(name: str) -> str:
     return "fingers" if name.startswith(("pad", "finger")) else "the cup" if name == "cup" else \
-        "the bit" if name == "bit" else "the body"
+        "the bit" if name == "bit" else "the socket" if name.startswith("socket") else "the body"
+
+
+@dataclass(frozen=True)
+class _Prism:
+    """A convex hand piece that is not a box (a socket's corner), for the collision checks."""
+
+    name: str
+    points: np.ndarray
+
+    def corners(self, pose: np.ndarray | None = None) -> np.ndarray:
+        return self.points if pose is None else self.points @ pose[:3, :3].T + pose[:3, 3]
 
 
 class Holder:
@@ -451,6 +586,8 @@ class Holder:
         self._reach: dict[tuple, float] = {}
         self._statics: dict[tuple, tuple] = {}
         self._drivers: dict[tuple, Grasp | str] = {}
+        self._sockets: dict[tuple, Grasp | str] = {}
+        self._hexagons: dict[str, Hexagon | None] = {}
         self._witness: dict[tuple, tuple] = {}
         self._removals: dict[tuple, list] = {}
         #: (8, 3) corners of the assembly's bounding box
@@ -460,8 +597,23 @@ class Holder:
         """The grasps `part` offers (built once), each with its contacts on the part's surface."""
         if part not in self._candidates:
             found = grasp_candidates(self.assembly.part(part), self.cell, up=self.up, units=self.assembly.units)
-            self._candidates[part] = self._touching(part, found)
+            self._candidates[part] = self._clear_of_itself(part, self._touching(part, found))
         return self._candidates[part]
+
+    def _clear_of_itself(self, part: str, found: Candidates) -> Candidates:
+        """`found` less the grasps whose hand enters `part` itself (a pad over a shoulder, a
+        finger through a flange, the approach through the part): no state of the assembly
+        clears them, and they would spend the checks of every removal (:data:`_MAX_CHECKS`)
+        before the grasps that may hold. Checked once per part; the test is the one
+        :meth:`_blocked` makes, so the verdicts are kept for it."""
+        kept = tuple(g for g in found.grasps
+                     if self._first_hit((id(g), (part,)), self._static(g, part), frozenset((part,)), part) is None)
+        if len(kept) == len(found.grasps):
+            return found
+        reasons = found.reasons
+        if not kept:
+            reasons += (f"every grasp's hand would enter {part} itself",)
+        return Candidates(kept, reasons)
 
     def _touching(self, part: str, found: Candidates) -> Candidates:
         """`found` less the grasps whose contacts are off the part: flat pads closed on two faces
@@ -498,6 +650,9 @@ class Holder:
         hand = self.hands[grasp.tool]
         if hand.kind is ToolKind.PARALLEL:
             return hand.boxes(hand.open_width(grasp.width)), hand.boxes(grasp.width)
+        if hand.kind is ToolKind.SOCKET:
+            pieces = hand.boxes(grasp.width) + tuple(_Prism(n, p) for n, p in hand.corner_prisms(grasp.width))
+            return pieces, pieces
         boxes = hand.boxes()
         return boxes, boxes
 
@@ -614,33 +769,69 @@ class Holder:
         d = np.asarray(direction, dtype=np.float64)
         d = d / np.linalg.norm(d)
         state = frozenset(state)
+        socket = self._socket(parts[0], d)
         if twist:
+            # A hexagon takes the socket; a head with a drive the screwdriver's bit.
+            socket_hit = None
+            if isinstance(socket, Grasp):
+                socket_hit, _ = self._blocked(socket, parts, d, state)
+                if socket_hit is None:
+                    return Hold(socket)
             driver = next((h for h in self.hands.values() if isinstance(h, Screwdriver)), None)
+            # Why the socket did not fit a hexagon, where the part has one.
+            unfit = socket.removeprefix("no grasp: ") if isinstance(socket, str) and "hexagon (" in socket else ""
             if driver is None:
-                return Hold(None, "no grasp: the cell has no screwdriver for the twist")
+                if socket_hit is not None:
+                    return Hold(None, _reason([socket_hit]), tuple(sorted({socket_hit[1]} - set(parts))))
+                return Hold(None, "no grasp: " + (unfit or "the cell has no screwdriver for the twist"))
             key = (parts[0], tuple(np.round(d, 9)))
             if key not in self._drivers:
                 self._drivers[key] = self._driver_grasp(parts[0], driver, d)
             grasp = self._drivers[key]
             if isinstance(grasp, str):
+                if socket_hit is not None:
+                    return Hold(None, _reason([socket_hit]), tuple(sorted({socket_hit[1]} - set(parts))))
+                if unfit:
+                    grasp += "; " + unfit
                 return Hold(None, grasp)
             hit, _ = self._blocked(grasp, parts, d, state)
             if hit is None:
                 return Hold(grasp)
-            return Hold(None, _reason([hit]), tuple(sorted({hit[1]} - set(parts))))
+            hits = [hit] + ([socket_hit] if socket_hit is not None else [])
+            return Hold(None, _reason(hits), tuple(sorted({h[1] for h in hits} - set(parts))))
         found = self.candidates(parts[0])
-        if not found.grasps:
-            return Hold(None, "no grasp: " + "; ".join(found.reasons))
-        ranked = _ranked(found.grasps, d)
         hits: list[tuple[str, str]] = []
         along = False
-        for grasp in ranked[:_MAX_CHECKS]:
+        for grasp in _ranked(found.grasps, d)[:_MAX_CHECKS]:
             hit, on_removal = self._blocked(grasp, parts, d, state)
             if hit is None:
                 return Hold(grasp)
             hits.append(hit)
             along |= on_removal
+        # The socket last: the gripper in hand needs no tool change.
+        if isinstance(socket, Grasp):
+            hit, on_removal = self._blocked(socket, parts, d, state)
+            if hit is None:
+                return Hold(socket)
+            hits.append(hit)
+            along |= on_removal
+        if not hits:
+            return Hold(None, "no grasp: " + "; ".join(found.reasons))
         return Hold(None, _reason(hits), tuple(sorted({p for _, p in hits} - set(parts))), along)
+
+    def _socket(self, part: str, d: np.ndarray) -> Grasp | str:
+        """The socket grasp of `part` leaving along `d` (once per part and direction), or why none."""
+        runner = next((h for h in self.hands.values() if isinstance(h, NutRunner)), None)
+        if runner is None:
+            return "no grasp: the cell has no socket"
+        key = (part, tuple(np.round(d, 9)))
+        if key not in self._sockets:
+            if part not in self._hexagons:
+                self._hexagons[part] = hexagon(self.assembly.part(part))
+            self._sockets[key] = (socket_grasp(self.assembly.part(part), runner, d, scale=self.scale,
+                                               found=self._hexagons[part])
+                                  if self._hexagons[part] is not None else f"no grasp: {part} has no hexagon")
+        return self._sockets[key]
 
     def feasible(self, parts, direction, state, *, twist: bool = False) -> list[Grasp]:
         """Every grasp that holds `parts` through their removal along `direction` from `state`,
@@ -653,8 +844,9 @@ class Holder:
         if twist:
             first = self.hold(parts, d, state, twist=True).grasp
             return [] if first is None else [first]
-        return [g for g in _ranked(self.candidates(parts[0]).grasps, d)
-                if self._blocked(g, parts, d, state)[0] is None]
+        socket = self._socket(parts[0], d)
+        tried = _ranked(self.candidates(parts[0]).grasps, d) + ([socket] if isinstance(socket, Grasp) else [])
+        return [g for g in tried if self._blocked(g, parts, d, state)[0] is None]
 
     def blocking(self, grasp: Grasp, parts, direction, obstacles) -> tuple[str, ...]:
         """The parts of `obstacles` the hand of `grasp` meets holding `parts` through their

@@ -5,7 +5,9 @@ with a ``kind`` also describes the hand's geometry, so that grasps can be planne
 
 - ``kind = "parallel"``: a two-jaw gripper (:class:`~glare.model.hand.ParallelGripper`);
 - ``kind = "suction"``: a vacuum cup (:class:`~glare.model.hand.SuctionCup`);
-- ``kind = "screwdriver"``: the driver twist primitives use (:class:`~glare.model.hand.Screwdriver`).
+- ``kind = "screwdriver"``: the driver twist primitives use (:class:`~glare.model.hand.Screwdriver`);
+- ``kind = "socket"``: a nut runner whose hexagon socket twists and holds nuts and hexagon
+  heads (:class:`~glare.model.hand.NutRunner`).
 
 Every geometry field of a kind is required (a missing one is a :class:`~glare.errors.ConfigError`
 naming it, so a typo never silently becomes a default); lengths are in the file's ``units``
@@ -30,7 +32,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import ConfigError
-from ..model.hand import Hand, ParallelGripper, Screwdriver, SuctionCup, ToolKind
+from ..model.hand import HAND_CLASSES, Hand, NutRunner, ParallelGripper, Screwdriver, SuctionCup, ToolKind
 from ..tolerances import MM_PER_UNIT
 
 __all__ = ["Cell", "cell_from_dict", "load_cell", "default_cell", "read_cell_file", "shipped_cell_file"]
@@ -40,8 +42,8 @@ _LENGTHS = {
     ToolKind.PARALLEL: ("pad_width", "pad_thickness", "pad_length", "finger_length"),
     ToolKind.SUCTION: ("diameter", "length"),
     ToolKind.SCREWDRIVER: ("bit_diameter", "bit_length"),
+    ToolKind.SOCKET: ("wall", "depth"),
 }
-_CLASSES = {ToolKind.PARALLEL: ParallelGripper, ToolKind.SUCTION: SuctionCup, ToolKind.SCREWDRIVER: Screwdriver}
 
 
 @dataclass(frozen=True)
@@ -83,6 +85,11 @@ class Cell:
     def screwdriver(self) -> Screwdriver | None:
         """The first screwdriver, or None."""
         return self._first(ToolKind.SCREWDRIVER)
+
+    @property
+    def socket(self) -> NutRunner | None:
+        """The first nut runner, or None."""
+        return self._first(ToolKind.SOCKET)
 
     def without(self, kind: ToolKind | str) -> "Cell":
         """The same cell without its hands of `kind` (a cell with no cup, say)."""
@@ -145,7 +152,15 @@ def _hand(name: str, table: dict, mm: float, source: str) -> Hand:
     elif kind is ToolKind.SUCTION:
         args["payload_kg"] = _number(table, "payload_kg", where, source)
         args["min_flat_area"] = _number(table, "min_flat_area", where, source) * mm * mm
-    return _CLASSES[kind](**args)
+    elif kind is ToolKind.SOCKET:
+        sizes = table.get("sizes")
+        if (not isinstance(sizes, list) or not sizes
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+                           for v in sizes)):
+            raise ConfigError(_where(source, f"{where}sizes must be a non-empty list of socket openings across "
+                                             f"flats > 0, got {sizes!r}"))
+        args["sizes"] = tuple(sorted(float(v) * mm for v in sizes))
+    return HAND_CLASSES[kind](**args)
 
 
 def cell_from_dict(data: dict, source: str = "") -> Cell:

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from ..errors import InputError, PlanFileError
 from ..model.assembly import Assembly
-from ..model.hand import Grasp, ParallelGripper, Screwdriver, SuctionCup, ToolKind
+from ..model.hand import HAND_CLASSES, Grasp, ToolKind
 from ..model.overlap import RestOverlap
 from ..model.plan import Cost, Plan, Primitive, Step, Timings, Unremoved
 from .atomic import atomic_write_text, read_json
@@ -35,7 +35,7 @@ __all__ = ["FORMAT", "READABLE", "plan_to_dict", "plan_from_dict", "read_plan", 
 FORMAT = "glare.plan/3"
 #: Formats the reader accepts.
 READABLE = ("glare.plan/1", "glare.plan/2", FORMAT)
-_HANDS = {ToolKind.PARALLEL: ParallelGripper, ToolKind.SUCTION: SuctionCup, ToolKind.SCREWDRIVER: Screwdriver}
+_HANDS = HAND_CLASSES
 
 
 def _r(x, nd=9):

@@ -45,7 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import TaskFileError
-from ..model.hand import Hand, ParallelGripper, Screwdriver, SuctionCup, ToolKind
+from ..model.hand import HAND_CLASSES, Hand, ToolKind
 from ..model.task import Gripper, Segment, SegmentKind, Task, TaskOrder, TaskStep
 from .atomic import atomic_write_text, read_json
 
@@ -77,7 +77,7 @@ def task_to_dict(task: Task) -> dict:
     }
 
 
-_HANDS = {ToolKind.PARALLEL: ParallelGripper, ToolKind.SUCTION: SuctionCup, ToolKind.SCREWDRIVER: Screwdriver}
+_HANDS = HAND_CLASSES
 
 
 def _hand_to_dict(hand: Hand) -> dict:

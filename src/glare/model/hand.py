@@ -7,7 +7,8 @@ and checked by :mod:`glare.verify`.
 Every hand is a few axis-aligned boxes in its **tool frame**:
 
 - the origin is the tool centre point (TCP): between the pads for a parallel gripper, at the
-  lip of the cup for suction, at the bit's tip for a screwdriver;
+  lip of the cup for suction, at the bit's tip for a screwdriver, at the middle of the
+  socket's mouth for a nut runner;
 - ``+z`` is the approach direction, from the hand towards and into the part;
 - parallel jaws close along ``±y``; the pads are centred on the TCP in ``z``;
 - fingers and the body lie behind the TCP (at negative ``z``), the flange at the body's back.
@@ -25,13 +26,15 @@ import numpy as np
 
 from .assembly import readonly
 
-__all__ = ["ToolKind", "Box", "ParallelGripper", "SuctionCup", "Screwdriver", "Hand", "Grasp"]
+__all__ = ["ToolKind", "Box", "ParallelGripper", "SuctionCup", "Screwdriver", "NutRunner", "Hand", "HAND_CLASSES",
+           "Grasp"]
 
 
 class ToolKind(enum.StrEnum):
     PARALLEL = "parallel"        # two opposing jaws
     SUCTION = "suction"          # a cup on a flat face
     SCREWDRIVER = "screwdriver"  # a bit in a fastener's head; drives twist primitives
+    SOCKET = "socket"            # a hexagon socket over a nut or bolt head; twists and holds it
 
 
 # Triangles of a box whose corners come in the order of `Box.corners`, outward normals.
@@ -277,7 +280,109 @@ class Screwdriver:
         return _scaled(self, factor, ("bit_diameter", "bit_length", "body"))
 
 
-Hand = ParallelGripper | SuctionCup | Screwdriver
+@dataclass(frozen=True, slots=True)
+class NutRunner:
+    """A nut runner: a hexagon socket slides over a nut or a bolt's hexagon head along its axis,
+    turns it and holds it for the pull and put (a magnet or a retaining ring in the socket).
+
+    The socket is drawn as a rectangular tube (boxes are axis-aligned in the tool frame): its
+    x walls bear on two opposite flats of the hexagon, its y walls stand off the corners
+    between them, both ``wall`` thick, out to the socket's outer radius; the drive body lies
+    behind the socket's depth, so a bolt end standing out of a nut deeper than the socket
+    meets it. The tube leaves four slivers of the socket open between its rectangular hole
+    and the opening's hexagon; :meth:`corner_prisms` fills them for the collision checks.
+
+    Attributes
+    ----------
+    name : str
+    sizes : tuple of float
+        Openings across flats of the sockets the runner can take from its rack, mm (by
+        default a metric set and an inch set, 1/4" to 1", as in the shipped ``robot.toml``).
+    wall : float
+        Wall thickness round the opening, mm.
+    depth : float
+        From the socket's mouth (the TCP) back to the drive body, mm: a deep socket takes a
+        bolt end standing out of its nut this far.
+    body : (float, float, float)
+        The drive behind the socket, size along x, y and z, mm.
+    grasp_s, release_s : float
+    """
+
+    name: str = "socket"
+    sizes: tuple[float, ...] = (5.5, 6.0, 6.35, 7.0, 7.94, 8.0, 9.53, 10.0, 11.0, 11.11, 12.0, 12.7, 13.0, 14.0,
+                                14.29, 15.0, 15.88, 16.0, 17.0, 17.46, 18.0, 19.0, 19.05, 20.64, 21.0, 22.0,
+                                22.23, 23.81, 24.0, 25.4, 27.0, 30.0)
+    wall: float = 3.0
+    depth: float = 40.0
+    body: tuple[float, float, float] = (50.0, 50.0, 150.0)
+    grasp_s: float = 0.8
+    release_s: float = 0.3
+
+    @property
+    def kind(self) -> ToolKind:
+        return ToolKind.SOCKET
+
+    def open_width(self, width: float) -> float:
+        """The socket does not open: it slides on at its opening `width`."""
+        return width
+
+    @property
+    def flange_offset(self) -> float:
+        return self.depth + self.body[2]
+
+    def fits(self, across_flats: float, play: float) -> float | None:
+        """The smallest socket opening of :attr:`sizes` that takes a hexagon `across_flats` wide
+        with at most `play` to spare (both in the hand's units), or None."""
+        # A millionth of the size is rounding of the measured flats, not interference.
+        fitting = [s for s in self.sizes if across_flats <= s * (1.0 + 1e-6) and s <= across_flats + play]
+        return min(fitting) if fitting else None
+
+    def boxes(self, width: float = 0.0) -> tuple[Box, ...]:
+        """The socket's four walls round an opening `width` across flats, and the drive body,
+        tool frame: the flats face ±x, the hexagon's corners ±y.
+
+        >>> [b.name for b in NutRunner().boxes(13.0)]
+        ['socket_left', 'socket_right', 'socket_front', 'socket_back', 'body']
+        >>> round(float(NutRunner().boxes(13.0)[1].corners()[:, 0].min()), 9)
+        6.5
+        """
+        if width <= 0:
+            width = min(self.sizes)
+        flat, corner = width / 2.0, width / np.sqrt(3.0)
+        outer = corner + self.wall
+        bx, by, bz = self.body
+        return (
+            _box("socket_left", (-outer, -outer, -self.depth), (-flat, outer, 0.0)),
+            _box("socket_right", (flat, -outer, -self.depth), (outer, outer, 0.0)),
+            _box("socket_front", (-flat, corner, -self.depth), (flat, outer, 0.0)),
+            _box("socket_back", (-flat, -outer, -self.depth), (flat, -corner, 0.0)),
+            _box("body", (-bx / 2, -by / 2, -self.flange_offset), (bx / 2, by / 2, -self.depth)),
+        )
+
+    def corner_prisms(self, width: float) -> tuple[tuple[str, np.ndarray], ...]:
+        """The socket's material inside its box tube: the four triangular prisms between the
+        opening's hexagon and the tube's rectangular hole, ``(name, (6, 3) corners)`` in the
+        tool frame. With :meth:`boxes` they make the socket's walls exactly.
+
+        >>> [round(float(a), 3) for a in NutRunner().corner_prisms(13.0)[0][1][:3, 1]]
+        [3.753, 7.506, 7.506]
+        """
+        flat, corner = width / 2.0, width / np.sqrt(3.0)
+        out = []
+        for sx, sy, name in ((1, 1, "socket_corner_a"), (-1, 1, "socket_corner_b"), (-1, -1, "socket_corner_c"),
+                             (1, -1, "socket_corner_d")):
+            triangle = np.array([[sx * flat, sy * corner / 2.0], [0.0, sy * corner], [sx * flat, sy * corner]])
+            out.append((name, np.vstack([np.column_stack([triangle, np.full(3, z)]) for z in (-self.depth, 0.0)])))
+        return tuple(out)
+
+    def scaled(self, factor: float) -> "NutRunner":
+        return _scaled(self, factor, ("sizes", "wall", "depth", "body"))
+
+
+Hand = ParallelGripper | SuctionCup | Screwdriver | NutRunner
+#: The hand class of each tool kind (the cell file and the plan and task files build them).
+HAND_CLASSES = {ToolKind.PARALLEL: ParallelGripper, ToolKind.SUCTION: SuctionCup,
+                ToolKind.SCREWDRIVER: Screwdriver, ToolKind.SOCKET: NutRunner}
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -287,15 +392,16 @@ class Grasp:
     Attributes
     ----------
     tool : str
-        The hand's name in the cell file (``gripper``, ``suction``, ``screwdriver``).
+        The hand's name in the cell file (``gripper``, ``suction``, ``screwdriver``, ``socket``).
     kind : ToolKind
     contacts : (k, 3) float
-        World points where pads, cup or bit touch the part: two for a parallel grasp, one
-        otherwise.
+        World points where pads, cup, bit or socket touch the part: two for a parallel grasp
+        (one per pad) and a socket (one per flat its x walls bear on), one otherwise.
     approach : (3,) float
         Unit vector along which the hand comes in; equals ``pose[:3, 2]``.
     width : float
-        Jaw opening at the grasp, assembly units; 0 for suction and screwdriver.
+        Jaw opening at the grasp, or the socket's opening across flats, assembly units; 0 for
+        suction and screwdriver.
     pose : (4, 4) float
         The tool frame in the world (assembly frame and units) at the grasp.
     quality : float

@@ -6,7 +6,10 @@ A grasp is judged in the four moments a cell lives through, each with the hand's
 1. **contact**: the grasp's contact points lie on the surface of the parts the step moves;
    a parallel grasp's two points sit on its pads' inner faces, the surface normals there
    lie within the friction cone of the closing axis (``atan(mu)``), and its width within
-   the stroke; a suction contact sits at the lip's centre on a face that faces the cup.
+   the stroke; a suction contact sits at the lip's centre on a face that faces the cup; a
+   socket's opening is one of the runner's sizes, its two contacts sit on opposite flats of
+   its hexagon (normals along ±x, within the play of the opening), and the held part fills
+   the hexagon: each of the six flat directions meets its surface within that play.
 2. **approach**: the hand, its jaws opened to ``open_width``, comes in along ``approach``
    from beyond the assembly to the grasp: swept along ``-approach`` from the grasp pose, it
    must not enter any part in place, the ones it is about to take included.
@@ -16,17 +19,22 @@ A grasp is judged in the four moments a cell lives through, each with the hand's
    every part in place, swept like the parts themselves.
 
 The sweeps are those of :class:`glare.verify.validate._Replay` (the same rule, allowance and
-sampling as a part's), so a hand piece is to the checker one more moving solid. The hands
+sampling as a part's), so a hand piece is to the checker one more moving solid. A socket is
+the exact solid of its walls (a square prism round the opening's hexagonal hole), not the
+rectangular tube of boxes the planner and the pictures use: it fills the corners the tube
+leaves open, so the checker is the stricter. The hands
 come from the plan (``Plan.hands``), not from the cell file, so a plan file is checked alone.
 """
 
 from __future__ import annotations
 
+import manifold3d
 import numpy as np
 import trimesh
 
 from ..model.assembly import Part
 from ..model.hand import Grasp, Hand, ToolKind
+from ..tolerances import mm_per_unit
 from ..model.plan import Plan, Step
 from .report import StepFailure
 from .solids import Solid, solid
@@ -38,6 +46,11 @@ __all__ = ["GraspReplay"]
 _OFF_SURFACE_DEPTHS = 4.0
 #: Rotation parts of a pose farther than this from orthonormal are not a pose.
 _ORTHONORMAL = 1e-6
+#: A socket bears on flats no farther inside its opening than this (share of the opening, plus
+#: _SOCKET_PLAY_MM): twice ISO 691's wrench-opening tolerance.
+_SOCKET_PLAY_SHARE, _SOCKET_PLAY_MM = 0.02, 0.1
+#: A socket's contact normal lies this close to its flat's direction.
+_SOCKET_NORMAL_DEG = 5.0
 
 
 class GraspReplay:
@@ -121,6 +134,12 @@ class GraspReplay:
                         f"{lo:.4g}-{hi:.4g} {self.replay.units}")
             if len(grasp.contacts) != 2:
                 return f"a parallel grasp has 2 contacts, this one {len(grasp.contacts)}"
+        elif hand.kind is ToolKind.SOCKET:
+            if not any(abs(grasp.width - size) <= 1e-6 * size for size in hand.sizes):
+                return (f"its grasp opens the socket to {grasp.width:.4g} {self.replay.units}, which is none of "
+                        f"the {hand.name}'s sizes")
+            if len(grasp.contacts) != 2:
+                return f"a socket grasp has 2 contacts, this one {len(grasp.contacts)}"
         elif len(grasp.contacts) != 1:
             return f"a {hand.kind} grasp has 1 contact, this one {len(grasp.contacts)}"
         return ""
@@ -153,6 +172,8 @@ class GraspReplay:
                 worst = float(np.degrees(np.arccos(np.clip(cosine.min(), -1, 1))))
                 return (f"its grasp slips: a contact normal is {worst:.1f}° off the closing axis, beyond the "
                         f"friction cone of {np.degrees(np.arctan(hand.friction)):.1f}° (mu {hand.friction:g})")
+        elif hand.kind is ToolKind.SOCKET:
+            return self._socket(mesh, grasp, local, normals, depth)
         else:
             if np.linalg.norm(local[0]) > _OFF_SURFACE_DEPTHS * depth + (0.0 if hand.kind is ToolKind.SUCTION
                                                                          else hand.bit_diameter / 2.0):
@@ -161,11 +182,71 @@ class GraspReplay:
                 return "its suction cup does not sit on a face that faces it"
         return ""
 
+    def _socket(self, mesh, grasp: Grasp, local: np.ndarray, normals: np.ndarray, depth: float) -> str:
+        """A socket's contacts on opposite flats inside its opening, and the held part filling
+        its hexagon at the contacts' height."""
+        hand = self.hands[grasp.tool]
+        play = _SOCKET_PLAY_SHARE * grasp.width + _SOCKET_PLAY_MM / mm_per_unit(self.replay.units)
+        slack = _OFF_SURFACE_DEPTHS * depth
+        half = grasp.width / 2.0
+        inside = (np.abs(local[:, 0]) >= half - play - slack) & (np.abs(local[:, 0]) <= half + slack) \
+            & (np.abs(local[:, 1]) <= grasp.width / (2.0 * np.sqrt(3.0)) + slack) \
+            & (local[:, 2] <= slack) & (local[:, 2] >= -hand.depth - slack)
+        if not inside.all() or np.sign(local[0, 0]) == np.sign(local[1, 0]):
+            return "its socket contacts do not sit on two opposite flats inside its opening"
+        x = grasp.pose[:3, 0]
+        if (np.abs(normals @ x) < np.cos(np.radians(_SOCKET_NORMAL_DEG))).any():
+            return "its socket bears on no flat: a contact normal is off the socket's flat"
+        # Rays from the axis at the contacts' height towards each of the six flats.
+        level = grasp.pose[:3, 3] + grasp.approach * float(np.mean(local[:, 2]))
+        angles = np.arange(6) * (np.pi / 3.0)
+        rays = np.cos(angles)[:, None] * x + np.sin(angles)[:, None] * grasp.pose[:3, 1]
+        hits, ray_ids, _ = mesh.ray.intersects_location(np.repeat(level[None], 6, axis=0), rays)
+        for k in range(6):
+            reach = np.linalg.norm(hits[ray_ids == k] - level, axis=1)
+            reach = reach[reach > 1e-9]
+            if not len(reach) or not half - play - slack <= float(reach.max()) <= half + slack:
+                return (f"its socket's hexagon is not the part's: {np.degrees(angles[k]):.0f}° round its axis the "
+                        f"surface is not within the opening's play of its flat")
+        # Towards the corners the part reaches at least half-way from the flats: a hexagon the
+        # socket turns, not a round collar it would spin on.
+        corners = np.cos(angles + np.pi / 6.0)[:, None] * x + np.sin(angles + np.pi / 6.0)[:, None] * grasp.pose[:3, 1]
+        hits, ray_ids, _ = mesh.ray.intersects_location(np.repeat(level[None], 6, axis=0), corners)
+        corner = grasp.width / np.sqrt(3.0)
+        for k in range(6):
+            reach = np.linalg.norm(hits[ray_ids == k] - level, axis=1)
+            if not len(reach) or float(reach.max()) < 0.5 * (half + corner) - depth:
+                return (f"its socket has nothing to turn: {np.degrees(angles[k]) + 30:.0f}° round its axis the part "
+                        f"does not fill the hexagon's corner")
+        return ""
+
+    def _socket_ring(self, grasp: Grasp, hand: Hand, width: float) -> tuple[np.ndarray, np.ndarray]:
+        """The socket's exact walls at the grasp: a square prism as wide as its boxes, less the
+        hexagonal hole of the opening `width` (flats facing ±x), ``(vertices, faces)`` in the world."""
+        corner = width / np.sqrt(3.0)
+        outer = corner + hand.wall
+        prism = manifold3d.Manifold.cube([2.0 * outer, 2.0 * outer, hand.depth]).translate([-outer, -outer, -hand.depth])
+        hole = manifold3d.Manifold.cylinder(hand.depth + 2.0 * hand.wall, corner, corner, 6) \
+            .rotate([0.0, 0.0, 30.0]).translate([0.0, 0.0, -hand.depth - hand.wall])
+        ring = (prism - hole).to_mesh()
+        vertices = np.asarray(ring.vert_properties, dtype=np.float64)[:, :3]
+        pose = grasp.pose
+        return vertices @ pose[:3, :3].T + pose[:3, 3], np.asarray(ring.tri_verts, dtype=np.int64)
+
     def _pieces(self, index: int, grasp: Grasp, hand: Hand, width: float,
                 state: str) -> list[tuple[Solid, str, bool]]:
-        """Each box of `hand` at the grasp as a solid, with its label and whether it is a pad."""
+        """Each box of `hand` at the grasp as a solid (a socket's walls as one exact solid), with
+        its label and whether it is a pad (or a socket's walls: they bear on the held part)."""
         out = []
-        for box in hand.boxes(width):
+        boxes = list(hand.boxes(width))
+        if hand.kind is ToolKind.SOCKET:
+            vertices, faces = self._socket_ring(grasp, hand, width)
+            name = f"{hand.name} socket ({state}, step {index})"
+            piece = solid(Part(name, vertices, faces))
+            self.replay.solids[name] = piece
+            out.append((piece, f"{hand.name} socket", True))
+            boxes = [b for b in boxes if not b.name.startswith("socket")]
+        for box in boxes:
             vertices, faces = box.mesh_arrays(grasp.pose)
             name = f"{hand.name} {box.name} ({state}, step {index})"
             piece = solid(Part(name, vertices, faces))
