@@ -325,19 +325,32 @@ def test_a_pin_in_the_socket_corner_is_seen_past_the_box_tube():
     assert failures and failures[0].hit == ("pin",)
 
 
-def test_grasps_whose_hand_enters_the_part_itself_are_dropped_once():
-    # An L-shaped part: the pads of many pinches across its foot would cut through its upright.
-    foot = trimesh.creation.box((60, 30, 10))
-    foot.apply_translation((0, 0, 15))
-    upright = trimesh.creation.box((10, 30, 50))
-    upright.apply_translation((-25, 0, 45))
-    ell = foot.union(upright, engine="manifold")
+def test_grasps_whose_hand_enters_the_part_itself_spend_no_check(monkeypatch):
+    # A 30 mm stem under a 100 mm head (wider than the stroke): every pinch of the stem from
+    # above, where the part goes, would pass through the head; from the side it holds.
+    from glare.cell import grasps
+
+    head = trimesh.creation.box((100, 100, 10))
+    head.apply_translation((0, 0, 95))
+    stem = trimesh.creation.box((30, 30, 80))
+    stem.apply_translation((0, 0, 50))
+    ell = head.union(stem, engine="manifold")
     base = _box("base", (300, 300, 10), (0, 0, 5))
     assembly = Assembly("ell", (base, Part("ell", ell.vertices, ell.faces)))
-    world = CollisionWorld(assembly)
-    holder = Holder(assembly, default_cell().without("suction"), world)
-    raw = grasp_candidates(assembly.part("ell"), default_cell().without("suction"))
-    kept = holder.candidates("ell").grasps
-    assert 0 < len(kept) < len(raw.grasps)
-    for g in kept:
-        assert holder._first_hit(("probe", id(g)), holder._static(g, "ell"), frozenset(["ell"]), "ell") is None
+    cell = default_cell().without("suction")
+    holder = Holder(assembly, cell, CollisionWorld(assembly))
+    up, names = np.array([0.0, 0.0, 1.0]), frozenset(assembly.names)
+    verdicts = [holder._blocked(g, ("ell",), up, names)[0] for g in
+                grasps._ranked(holder.candidates("ell").grasps, up)]
+    first_clear = next(k for k, hit in enumerate(verdicts) if hit is None)
+    itself = sum(hit[1] == "ell" for hit in verdicts[:first_clear])
+    assert verdicts[0][1] == "ell" and itself >= 1  # the best-ranked grasps enter the part
+    # As many checks as the grasps before the first clear one that hit another part: those
+    # that enter the part itself do not use them up.
+    checks = max(first_clear - itself, 1)
+    assert first_clear >= checks  # counted as before, the checks would run out first
+    monkeypatch.setattr(grasps, "_MAX_CHECKS", checks)
+    fresh = Holder(assembly, cell, CollisionWorld(assembly))
+    hold = fresh.hold(["ell"], [0, 0, 1], assembly.names)
+    assert hold.grasp is not None
+    assert fresh._blocked(hold.grasp, ("ell",), np.array([0.0, 0.0, 1.0]), frozenset(assembly.names))[0] is None

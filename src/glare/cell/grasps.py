@@ -33,7 +33,8 @@ part in place (``CollisionWorld.convex_hits``, within the contact tolerance) on 
 from beyond the assembly with the jaws open (``open_width``), while the pads close, closed at
 the grasp, and swept with the part along the whole removal (until past every part of the
 assembly, so the check holds in any order that keeps the step's ``after``). Only the hand's pieces whose boxes come near a part are checked. Candidates
-are tried best first, those whose approach comes from where the part goes before the others.
+are tried best first, those whose approach comes from where the part goes before the others;
+up to 32 are checked per removal, not counting those whose hand enters the held part itself.
 """
 
 from __future__ import annotations
@@ -62,8 +63,10 @@ _APPROACHES = 8
 _DEPTHS = (0.25, 0.5, 1.0)
 #: Share of the pad that must lie on both faces (or of their common outline, if smaller).
 _MIN_CONTACT = 0.1
-#: Candidates checked per removal before the step is judged to have no grasp.
+#: Candidates checked per removal before the step is judged to have no grasp; those whose hand
+#: enters the held part itself (a pad over a shoulder, a finger through a flange) count apart.
 _MAX_CHECKS = 32
+_MAX_SELF_HITS = 128
 #: An approach within 30 degrees of the way the part leaves comes from the free side.
 _ALIGNED = float(np.cos(np.radians(30.0)))
 #: Candidates kept per part and hand, best first.
@@ -597,23 +600,8 @@ class Holder:
         """The grasps `part` offers (built once), each with its contacts on the part's surface."""
         if part not in self._candidates:
             found = grasp_candidates(self.assembly.part(part), self.cell, up=self.up, units=self.assembly.units)
-            self._candidates[part] = self._clear_of_itself(part, self._touching(part, found))
+            self._candidates[part] = self._touching(part, found)
         return self._candidates[part]
-
-    def _clear_of_itself(self, part: str, found: Candidates) -> Candidates:
-        """`found` less the grasps whose hand enters `part` itself (a pad over a shoulder, a
-        finger through a flange, the approach through the part): no state of the assembly
-        clears them, and they would spend the checks of every removal (:data:`_MAX_CHECKS`)
-        before the grasps that may hold. Checked once per part; the test is the one
-        :meth:`_blocked` makes, so the verdicts are kept for it."""
-        kept = tuple(g for g in found.grasps
-                     if self._first_hit((id(g), (part,)), self._static(g, part), frozenset((part,)), part) is None)
-        if len(kept) == len(found.grasps):
-            return found
-        reasons = found.reasons
-        if not kept:
-            reasons += (f"every grasp's hand would enter {part} itself",)
-        return Candidates(kept, reasons)
 
     def _touching(self, part: str, found: Candidates) -> Candidates:
         """`found` less the grasps whose contacts are off the part: flat pads closed on two faces
@@ -801,13 +789,22 @@ class Holder:
             return Hold(None, _reason(hits), tuple(sorted({h[1] for h in hits} - set(parts))))
         found = self.candidates(parts[0])
         hits: list[tuple[str, str]] = []
+        itself: list[tuple[str, str]] = []
         along = False
-        for grasp in _ranked(found.grasps, d)[:_MAX_CHECKS]:
+        for grasp in _ranked(found.grasps, d):
+            if len(hits) >= _MAX_CHECKS or len(itself) >= _MAX_SELF_HITS:
+                break
             hit, on_removal = self._blocked(grasp, parts, d, state)
             if hit is None:
                 return Hold(grasp)
+            if hit[1] in parts and not on_removal:
+                # The hand enters the part itself: no state clears it, so it spends no check
+                # (its verdict is kept, and the next removal skips it at no cost).
+                itself.append(hit)
+                continue
             hits.append(hit)
             along |= on_removal
+        hits = hits or itself
         # The socket last: the gripper in hand needs no tool change.
         if isinstance(socket, Grasp):
             hit, on_removal = self._blocked(socket, parts, d, state)
@@ -816,7 +813,7 @@ class Holder:
             hits.append(hit)
             along |= on_removal
         if not hits:
-            return Hold(None, "no grasp: " + "; ".join(found.reasons))
+            return Hold(None, "no grasp: " + ("; ".join(found.reasons) or "no candidate was checked"))
         return Hold(None, _reason(hits), tuple(sorted({p for _, p in hits} - set(parts))), along)
 
     def _socket(self, part: str, d: np.ndarray) -> Grasp | str:
