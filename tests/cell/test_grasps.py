@@ -354,3 +354,22 @@ def test_grasps_whose_hand_enters_the_part_itself_spend_no_check(monkeypatch):
     hold = fresh.hold(["ell"], [0, 0, 1], assembly.names)
     assert hold.grasp is not None
     assert fresh._blocked(hold.grasp, ("ell",), np.array([0.0, 0.0, 1.0]), frozenset(assembly.names))[0] is None
+
+
+def test_the_socket_draws_in_pictures_and_failure_pages():
+    from glare.annotate.failure import hand_boxes
+    from glare.report.render import with_hand
+
+    assembly = _nut_on_bolt()
+    result = plan(assembly, RelationalModel(), cell=_socket_only())
+    grasp = result.step("nut").grasp
+    drawn = next(h for h in hand_boxes(result) if h.get("tool") == "socket")
+    assert len(drawn["boxes"]) == 5
+    # The walls stand round the nut's axis, from the mouth back past the nut's top.
+    corners = np.concatenate([np.asarray(b) for b in drawn["boxes"][:4]])
+    assert corners[:, 2].min() == pytest.approx(grasp.pose[2, 3]) and corners[:, 2].max() > 16.5
+    assert np.allclose(corners[:, :2].mean(axis=0), 0.0, atol=1e-6)
+    shown, colors = with_hand(assembly, result.hand("socket"), grasp)
+    assert {n for n in shown.names if n.startswith("hand:")} == {"hand:socket_left", "hand:socket_right",
+                                                                "hand:socket_front", "hand:socket_back", "hand:body"}
+    assert set(colors) == {n for n in shown.names if n.startswith("hand:")}
