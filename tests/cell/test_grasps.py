@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from glare.cell.grasps import Holder, grasp_candidates, hexagon, socket_grasp
+from glare.cell.grasps import Holder, grasp_candidates, hexagon, key_grasp, socket_grasp
 from glare.cell.tools import default_cell
 from glare.geometry.sweep import CollisionWorld
 from glare.model import Assembly, Grasp, Part, Plan, Step
@@ -373,3 +373,60 @@ def test_the_socket_draws_in_pictures_and_failure_pages():
     assert {n for n in shown.names if n.startswith("hand:")} == {"hand:socket_left", "hand:socket_right",
                                                                 "hand:socket_front", "hand:socket_back", "hand:body"}
     assert set(colors) == {n for n in shown.names if n.startswith("hand:")}
+
+
+# -- the hexagon key ------------------------------------------------------------------------
+
+
+def _plug_in_counterbore(drive=6.0, sections=6) -> Assembly:
+    """A round plug flush in a plate's counterbore, with a hexagon drive `drive` across flats
+    (a round bore as wide, with `sections` > 6) 8 mm deep in its top."""
+    plate = trimesh.creation.box((100, 100, 20))
+    plate.apply_translation((0, 0, 10))
+    bore = trimesh.creation.cylinder(radius=9.0, height=10.0, sections=64)
+    bore.apply_translation((0, 0, 15.0 + 0.01))
+    plate = plate.difference(bore, engine="manifold")
+    plug = trimesh.creation.cylinder(radius=9.0, height=10.0, sections=64)
+    plug.apply_translation((0, 0, 15.0))
+    radius = drive / np.sqrt(3.0) if sections == 6 else drive / 2.0
+    hole = trimesh.creation.cylinder(radius=radius, height=8.0 + 1.0, sections=sections)
+    hole.apply_translation((0, 0, 20.0 - 8.0 + 4.5))
+    plug = plug.difference(hole, engine="manifold")
+    return Assembly("plug", (Part("plate", plate.vertices, plate.faces), Part("plug", plug.vertices, plug.faces)))
+
+
+def test_a_flush_plug_is_held_by_a_hexagon_key_the_checker_accepts():
+    assembly = _plug_in_counterbore()
+    assert hexagon(assembly.part("plug")) is None  # no hexagon outside: no socket
+    found = hexagon(assembly.part("plug"), inner=True)
+    assert found is not None and found.across_flats == pytest.approx(6.0, abs=1e-6)
+    result = plan(assembly, RelationalModel(), cell=default_cell())
+    step = result.step("plug")
+    grasp = step.grasp
+    assert grasp is not None and grasp.kind is ToolKind.HEX_KEY and grasp.width == pytest.approx(6.0)
+    assert grasp.approach @ [0, 0, 1] == pytest.approx(-1.0)
+    assert 12.0 < grasp.pose[2, 3] < 20.0  # the key's tip in the drive, off its bottom
+    report = validate(assembly, result)
+    assert not [f for f in report.failures if f.reason == "grasp"], report
+    # In the plate, the flush plug offers the gripper and the cup nothing; the key holds it.
+    world = CollisionWorld(assembly)
+    hold = Holder(assembly, default_cell(), world).hold(["plug"], [0, 0, 1], assembly.names)
+    assert hold.grasp is not None and hold.grasp.kind is ToolKind.HEX_KEY
+    hold = Holder(assembly, default_cell().without("hexkey"), world).hold(["plug"], [0, 0, 1], assembly.names)
+    assert hold.grasp is None and "plate" in hold.blockers
+
+
+def test_a_key_in_a_round_bore_is_refused_by_the_checker():
+    round_bore = _plug_in_counterbore(sections=64)
+    assert hexagon(round_bore.part("plug"), inner=True) is None
+    # The hexagon plug's key grasp, forced onto the round bore of the same width.
+    key = next(h for h in default_cell().hands.values() if h.kind is ToolKind.HEX_KEY)
+    grasp = key_grasp(_plug_in_counterbore().part("plug"), key, np.array([0.0, 0.0, 1.0]))
+    steps = [Step(index=0, part="plug", level=0, sdof="free", direction=(0.0, 0.0, 1.0), distance=200.0, grasp=grasp)]
+    forced = Plan("plug", "", tuple(round_bore.names), False, tuple(steps), hands=(key,))
+    failures = [f for f in validate(round_bore, forced).failures if f.reason == "grasp"]
+    assert failures and "nothing to turn" in failures[0].detail
+    # A 6.8 mm drive: the 1/4" key (6.35 mm) is too loose in it, no key of the rack fits.
+    loose = _plug_in_counterbore(drive=6.8)
+    hold = Holder(loose, default_cell(), CollisionWorld(loose)).hold(["plug"], [0, 0, 1], loose.names, twist=True)
+    assert hold.grasp is None and "no key" in hold.reason

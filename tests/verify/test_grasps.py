@@ -184,7 +184,7 @@ def test_a_socket_off_the_rack_or_narrower_than_the_flats_is_rejected():
     assert failures and "none of" in failures[0].detail
     # A 12 mm socket (ISO M7's) on 13 mm flats: its flats lie outside the opening.
     failures = _failures(validate(assembly, _socket_plan(assembly, _socket(width=12.0))))
-    assert failures and "inside its opening" in failures[0].detail
+    assert failures and "within its play" in failures[0].detail
 
 
 def test_a_socket_on_corners_or_on_a_round_collar_is_rejected():

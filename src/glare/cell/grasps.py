@@ -25,6 +25,9 @@ Candidates come from the part's geometry alone, once per part (:func:`grasp_cand
   of the rack that takes its flats slides on from where the part goes, over all but the
   lowest fifth of the prism (:func:`hexagon`, :meth:`Holder.hold`). It drives a twist before
   the screwdriver is tried, and holds a part no gripper or cup can.
+- **Hexagon key**: likewise for a part with a hexagonal drive (a plug, a socket head) that
+  leaves along its axis: the largest key of the rack that fits goes four fifths of the way in
+  (:func:`key_grasp`).
 
 Ranking (``Grasp.quality``, higher is better): the contact area over the pad's (or disc's)
 area, less the lever arm of gravity about the grasp axis (the jaw axis; for a cup, about its
@@ -50,14 +53,14 @@ from shapely.ops import polylabel
 
 from ..geometry.sweep import CollisionWorld, ConvexPiece
 from ..model.assembly import Assembly, Part, SurfaceType
-from ..model.hand import Grasp, NutRunner, ParallelGripper, Screwdriver, SuctionCup, ToolKind
+from ..model.hand import Grasp, HexKey, NutRunner, ParallelGripper, Screwdriver, SuctionCup, ToolKind
 from ..model.plan import Plan, PrimitiveType
 from ..relations.brep import plane_frame, triangle_outline
 from ..relations.mesh_patches import segment_patches
 from ..tolerances import mm_per_unit
 from .tools import Cell
 
-__all__ = ["Candidates", "grasp_candidates", "Hexagon", "hexagon", "socket_grasp", "Hold", "Holder", "plan_grasps",
+__all__ = ["Candidates", "grasp_candidates", "Hexagon", "hexagon", "socket_grasp", "key_grasp", "Hold", "Holder", "plan_grasps",
            "executable"]
 
 #: Approach directions per antipodal pair, evenly about the jaw axis.
@@ -121,12 +124,15 @@ class Hexagon:
     span: tuple[float, float]
 
 
-def hexagon(part: Part) -> Hexagon | None:
+def hexagon(part: Part, *, inner: bool = False) -> Hexagon | None:
     """The hexagonal prism of `part`'s outside: six plane faces whose outward normals lie 60
     degrees apart round one axis, at one distance from it; the largest such hexagon, or None.
 
-    A hexagonal hole (normals pointing at the axis) is none: a socket goes round flats, not in them.
+    A hexagonal hole (normals pointing at the axis) is none: a socket goes round flats, not in
+    them. With `inner`, the hexagonal hole instead (a drive for a hexagon key; `flat` is then a
+    flat's normal pointing away from the axis, into the part).
     """
+    sign = -1.0 if inner else 1.0
     part = _faces(part)
     planes = sorted((f for f in part.faces if f.surface is SurfaceType.PLANE and f.area > 0), key=lambda f: -f.area)
     if len(planes) < 6:
@@ -160,7 +166,8 @@ def hexagon(part: Part) -> Hexagon | None:
         n2 = np.column_stack([normals[ks] @ u, normals[ks] @ v])
         rhs = np.einsum("ij,ij->i", np.column_stack([origins[ks] @ u, origins[ks] @ v]), n2)
         (cx, cy, apothem), *_ = np.linalg.lstsq(np.column_stack([n2, np.ones(6)]), rhs, rcond=None)
-        if apothem <= 0 or np.max(np.abs(n2 @ [cx, cy] + apothem - rhs)) > _HEX_FIT * apothem:
+        apothem *= sign
+        if apothem <= 0 or np.max(np.abs(n2 @ [cx, cy] + sign * apothem - rhs)) > _HEX_FIT * apothem:
             continue
         lo, hi = -np.inf, np.inf
         for k in ks:
@@ -171,7 +178,7 @@ def hexagon(part: Part) -> Hexagon | None:
             continue
         if best is None or apothem > best.across_flats / 2.0:
             centre = cx * u + cy * v + lo * axis
-            best = Hexagon(axis, centre, 2.0 * float(apothem), normals[ks[0]], (lo, hi))
+            best = Hexagon(axis, centre, 2.0 * float(apothem), sign * normals[ks[0]], (lo, hi))
     return best
 
 
@@ -202,6 +209,35 @@ def socket_grasp(part: Part, runner: NutRunner, d: np.ndarray, *, scale: float =
     z = -a
     contacts = np.array([middle + found.flat * found.across_flats / 2.0, middle - found.flat * found.across_flats / 2.0])
     return Grasp(runner.name, ToolKind.SOCKET, contacts, z, opening, _frame(_cross(z, found.flat), z, tcp), 1.0)
+
+
+def key_grasp(part: Part, key: HexKey, d: np.ndarray, *, scale: float = 1.0,
+              found: Hexagon | None = None) -> Grasp | str:
+    """The largest key of `key` (scaled to `part`'s units; `scale` units per mm) that fits the
+    hexagon drive of `part` (`found`, where known), which leaves along unit `d`, or why there
+    is none.
+
+    The key comes from where the part goes (approach ``-d``), its tip four fifths of the way
+    into the drive, its flats on two opposite flats of the drive; the contacts are those flats'
+    middles over the engaged depth.
+    """
+    found = hexagon(part, inner=True) if found is None else found
+    if found is None:
+        return f"no grasp: {part.name} has no hexagon drive"
+    if abs(float(found.axis @ d)) < np.cos(_HEX_ANGLE):
+        return f"no grasp: {part.name} leaves across its hexagon drive's axis, the {key.name} cannot go in"
+    a = found.axis if float(found.axis @ d) > 0 else -found.axis
+    size = key.fits(found.across_flats, _SOCKET_PLAY_SHARE * found.across_flats + _SOCKET_PLAY_MM * scale)
+    if size is None:
+        return (f"no grasp: no key of the {key.name} fits {part.name}'s hexagon drive "
+                f"({found.across_flats / scale:.3g} mm across flats)")
+    lo, hi = sorted(float(x) * float(found.axis @ a) for x in found.span)
+    tip = lo + _SOCKET_MOUTH * (hi - lo)
+    base = found.centre - found.axis * float(found.centre @ found.axis)
+    middle = base + a * (0.5 * (tip + hi))
+    z = -a
+    contacts = np.array([middle + found.flat * found.across_flats / 2.0, middle - found.flat * found.across_flats / 2.0])
+    return Grasp(key.name, ToolKind.HEX_KEY, contacts, z, size, _frame(_cross(z, found.flat), z, base + a * tip), 1.0)
 
 
 @dataclass(frozen=True)
@@ -519,7 +555,7 @@ def grasp_candidates(part: Part, cell: Cell, *, up=None, units: str = "mm") -> C
     mass_kg = volume * (mm_per_unit(units) * 1e-3) ** 3 * cell.density_kg_m3
     grasps, reasons = [], []
     for hand in cell.hands.values():
-        if hand.kind in (ToolKind.SCREWDRIVER, ToolKind.SOCKET):
+        if hand.kind in (ToolKind.SCREWDRIVER, ToolKind.SOCKET, ToolKind.HEX_KEY):
             continue
         if mass_kg > hand.payload_kg:
             reasons.append(f"heavier ({mass_kg:.2g} kg) than the {hand.name}'s payload")
@@ -530,7 +566,8 @@ def grasp_candidates(part: Part, cell: Cell, *, up=None, units: str = "mm") -> C
         grasps += sorted(found, key=lambda g: -g.quality)[:_MAX_CANDIDATES]
         if reason:
             reasons.append(reason)
-    if not cell.hands or all(h.kind in (ToolKind.SCREWDRIVER, ToolKind.SOCKET) for h in cell.hands.values()):
+    if not cell.hands or all(h.kind in (ToolKind.SCREWDRIVER, ToolKind.SOCKET, ToolKind.HEX_KEY)
+                             for h in cell.hands.values()):
         reasons.append("the cell has no gripper or suction cup")
     return Candidates(tuple(sorted(grasps, key=lambda g: -g.quality)), tuple(reasons))
 
@@ -561,7 +598,8 @@ class Hold:
 
 def _piece(name: str) -> str:
     return "fingers" if name.startswith(("pad", "finger")) else "the cup" if name == "cup" else \
-        "the bit" if name == "bit" else "the socket" if name.startswith("socket") else "the body"
+        "the bit" if name == "bit" else "the socket" if name.startswith("socket") else \
+        "the key" if name == "key" else "the body"
 
 
 @dataclass(frozen=True)
@@ -601,7 +639,7 @@ class Holder:
         self._statics: dict[tuple, tuple] = {}
         self._drivers: dict[tuple, Grasp | str] = {}
         self._sockets: dict[tuple, Grasp | str] = {}
-        self._hexagons: dict[str, Hexagon | None] = {}
+        self._hexagons: dict[tuple[str, bool], Hexagon | None] = {}
         self._witness: dict[tuple, tuple] = {}
         self._removals: dict[tuple, list] = {}
         #: (8, 3) corners of the assembly's bounding box
@@ -652,7 +690,7 @@ class Holder:
         if hand.kind is ToolKind.SOCKET:
             pieces = hand.boxes(grasp.width) + tuple(_Prism(n, p) for n, p in hand.corner_prisms(grasp.width))
             return pieces, pieces
-        boxes = hand.boxes()
+        boxes = hand.boxes(grasp.width) if hand.kind is ToolKind.HEX_KEY else hand.boxes()
         return boxes, boxes
 
     def _static(self, grasp: Grasp, part: str) -> list[tuple[np.ndarray, str, bool]]:
@@ -768,38 +806,36 @@ class Holder:
         d = np.asarray(direction, dtype=np.float64)
         d = d / np.linalg.norm(d)
         state = frozenset(state)
-        socket = self._socket(parts[0], d)
-        if twist:
-            # A hexagon takes the socket; a head with a drive the screwdriver's bit.
-            socket_hit = None
-            if isinstance(socket, Grasp):
-                socket_hit, _ = self._blocked(socket, parts, d, state)
-                if socket_hit is None:
-                    return Hold(socket)
-            driver = next((h for h in self.hands.values() if isinstance(h, Screwdriver)), None)
-            # Why the socket did not fit a hexagon, where the part has one.
-            unfit = socket.removeprefix("no grasp: ") if isinstance(socket, str) and "hexagon (" in socket else ""
-            if driver is None:
-                if socket_hit is not None:
-                    return Hold(None, _reason([socket_hit]), tuple(sorted({socket_hit[1]} - set(parts))))
-                return Hold(None, "no grasp: " + (unfit or "the cell has no screwdriver for the twist"))
-            key = (parts[0], tuple(np.round(d, 9)))
-            if key not in self._drivers:
-                self._drivers[key] = self._driver_grasp(parts[0], driver, d)
-            grasp = self._drivers[key]
-            if isinstance(grasp, str):
-                if socket_hit is not None:
-                    return Hold(None, _reason([socket_hit]), tuple(sorted({socket_hit[1]} - set(parts))))
-                if unfit:
-                    grasp += "; " + unfit
-                return Hold(None, grasp)
-            hit, _ = self._blocked(grasp, parts, d, state)
-            if hit is None:
-                return Hold(grasp)
-            hits = [hit] + ([socket_hit] if socket_hit is not None else [])
-            return Hold(None, _reason(hits), tuple(sorted({h[1] for h in hits} - set(parts))))
-        found = self.candidates(parts[0])
+        drives = [self._hexagon_grasp(parts[0], d, kind) for kind in (ToolKind.SOCKET, ToolKind.HEX_KEY)]
+        # Why a socket or key did not fit a hexagon, where the part has one.
+        unfit = [g.removeprefix("no grasp: ") for g in drives if isinstance(g, str) and "across flats)" in g]
+        drives = [g for g in drives if isinstance(g, Grasp)]
         hits: list[tuple[str, str]] = []
+        if twist:
+            # A hexagon takes the socket, a hexagon drive the key, any other drive the bit.
+            for grasp in drives:
+                hit, _ = self._blocked(grasp, parts, d, state)
+                if hit is None:
+                    return Hold(grasp)
+                hits.append(hit)
+            driver = next((h for h in self.hands.values() if isinstance(h, Screwdriver)), None)
+            if driver is None:
+                grasp = "no grasp: the cell has no screwdriver for the twist"
+            else:
+                key = (parts[0], tuple(np.round(d, 9)))
+                if key not in self._drivers:
+                    self._drivers[key] = self._driver_grasp(parts[0], driver, d)
+                grasp = self._drivers[key]
+            if isinstance(grasp, Grasp):
+                hit, _ = self._blocked(grasp, parts, d, state)
+                if hit is None:
+                    return Hold(grasp)
+                hits.insert(0, hit)
+            if hits:
+                return Hold(None, _reason(hits), tuple(sorted({h[1] for h in hits} - set(parts))))
+            return Hold(None, "; ".join([grasp] + unfit) if driver is not None else "no grasp: " + "; ".join(
+                unfit or ["the cell has no screwdriver for the twist"]))
+        found = self.candidates(parts[0])
         itself: list[tuple[str, str]] = []
         along = False
         for grasp in _ranked(found.grasps, d):
@@ -816,29 +852,34 @@ class Holder:
             hits.append(hit)
             along |= on_removal
         hits = hits or itself
-        # The socket last: the gripper in hand needs no tool change.
-        if isinstance(socket, Grasp):
-            hit, on_removal = self._blocked(socket, parts, d, state)
+        # Socket and key last: the gripper in hand needs no tool change.
+        for grasp in drives:
+            hit, on_removal = self._blocked(grasp, parts, d, state)
             if hit is None:
-                return Hold(socket)
+                return Hold(grasp)
             hits.append(hit)
             along |= on_removal
         if not hits:
-            return Hold(None, "no grasp: " + ("; ".join(found.reasons) or "no candidate was checked"))
+            return Hold(None, "no grasp: " + ("; ".join(found.reasons + tuple(unfit)) or "no candidate was checked"))
         return Hold(None, _reason(hits), tuple(sorted({p for _, p in hits} - set(parts))), along)
 
-    def _socket(self, part: str, d: np.ndarray) -> Grasp | str:
-        """The socket grasp of `part` leaving along `d` (once per part and direction), or why none."""
-        runner = next((h for h in self.hands.values() if isinstance(h, NutRunner)), None)
-        if runner is None:
-            return "no grasp: the cell has no socket"
-        key = (part, tuple(np.round(d, 9)))
+    def _hexagon_grasp(self, part: str, d: np.ndarray, kind: ToolKind) -> Grasp | str:
+        """The socket (`kind` SOCKET) or key (HEX_KEY) grasp of `part` leaving along `d`, once
+        per part, direction and kind; or why there is none."""
+        hand = next((h for h in self.hands.values() if h.kind is kind), None)
+        if hand is None:
+            return f"no grasp: the cell has no {kind}"
+        key = (part, tuple(np.round(d, 9)), kind)
         if key not in self._sockets:
-            if part not in self._hexagons:
-                self._hexagons[part] = hexagon(self.assembly.part(part))
-            self._sockets[key] = (socket_grasp(self.assembly.part(part), runner, d, scale=self.scale,
-                                               found=self._hexagons[part])
-                                  if self._hexagons[part] is not None else f"no grasp: {part} has no hexagon")
+            inner = kind is ToolKind.HEX_KEY
+            if (part, inner) not in self._hexagons:
+                self._hexagons[part, inner] = hexagon(self.assembly.part(part), inner=inner)
+            found = self._hexagons[part, inner]
+            if found is None:
+                self._sockets[key] = f"no grasp: {part} has no hexagon"
+            else:
+                make = key_grasp if inner else socket_grasp
+                self._sockets[key] = make(self.assembly.part(part), hand, d, scale=self.scale, found=found)
         return self._sockets[key]
 
     def feasible(self, parts, direction, state, *, twist: bool = False) -> list[Grasp]:
@@ -852,8 +893,8 @@ class Holder:
         if twist:
             first = self.hold(parts, d, state, twist=True).grasp
             return [] if first is None else [first]
-        socket = self._socket(parts[0], d)
-        tried = _ranked(self.candidates(parts[0]).grasps, d) + ([socket] if isinstance(socket, Grasp) else [])
+        drives = [self._hexagon_grasp(parts[0], d, kind) for kind in (ToolKind.SOCKET, ToolKind.HEX_KEY)]
+        tried = _ranked(self.candidates(parts[0]).grasps, d) + [g for g in drives if isinstance(g, Grasp)]
         return [g for g in tried if self._blocked(g, parts, d, state)[0] is None]
 
     def blocking(self, grasp: Grasp, parts, direction, obstacles) -> tuple[str, ...]:

@@ -7,7 +7,9 @@ with a ``kind`` also describes the hand's geometry, so that grasps can be planne
 - ``kind = "suction"``: a vacuum cup (:class:`~glare.model.hand.SuctionCup`);
 - ``kind = "screwdriver"``: the driver twist primitives use (:class:`~glare.model.hand.Screwdriver`);
 - ``kind = "socket"``: a nut runner whose hexagon socket twists and holds nuts and hexagon
-  heads (:class:`~glare.model.hand.NutRunner`).
+  heads (:class:`~glare.model.hand.NutRunner`);
+- ``kind = "hexkey"``: a driver whose hexagon key twists and holds parts by a hexagon drive
+  (:class:`~glare.model.hand.HexKey`).
 
 Every geometry field of a kind is required (a missing one is a :class:`~glare.errors.ConfigError`
 naming it, so a typo never silently becomes a default); lengths are in the file's ``units``
@@ -43,6 +45,7 @@ _LENGTHS = {
     ToolKind.SUCTION: ("diameter", "length"),
     ToolKind.SCREWDRIVER: ("bit_diameter", "bit_length"),
     ToolKind.SOCKET: ("wall", "depth"),
+    ToolKind.HEX_KEY: ("length",),
 }
 
 
@@ -152,13 +155,13 @@ def _hand(name: str, table: dict, mm: float, source: str) -> Hand:
     elif kind is ToolKind.SUCTION:
         args["payload_kg"] = _number(table, "payload_kg", where, source)
         args["min_flat_area"] = _number(table, "min_flat_area", where, source) * mm * mm
-    elif kind is ToolKind.SOCKET:
+    elif kind in (ToolKind.SOCKET, ToolKind.HEX_KEY):
         sizes = table.get("sizes")
         if (not isinstance(sizes, list) or not sizes
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
                            for v in sizes)):
-            raise ConfigError(_where(source, f"{where}sizes must be a non-empty list of socket openings across "
-                                             f"flats > 0, got {sizes!r}"))
+            raise ConfigError(_where(source, f"{where}sizes must be a non-empty list of sizes across flats > 0 "
+                                             f"(mm), got {sizes!r}"))
         args["sizes"] = tuple(sorted(float(v) * mm for v in sizes))
     return HAND_CLASSES[kind](**args)
 

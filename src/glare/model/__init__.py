@@ -1,7 +1,7 @@
 """The data model: assemblies, relations and plans. Dataclasses only, no I/O."""
 
 from .assembly import Assembly, Face, Part, SurfaceType
-from .hand import HAND_CLASSES, Box, Grasp, Hand, NutRunner, ParallelGripper, Screwdriver, SuctionCup, ToolKind
+from .hand import HAND_CLASSES, Box, Grasp, Hand, HexKey, NutRunner, ParallelGripper, Screwdriver, SuctionCup, ToolKind
 from .overlap import RestOverlap
 from .plan import Cost, Plan, Primitive, PrimitiveType, SDof, Step, Timings, Unremoved, direction_label
 from .relation import (Evidence, Region, Relation, RelationalModel, RelationSource, RelationType, keep_verdicts,
@@ -13,5 +13,5 @@ __all__ = [
     "relation_key", "keep_verdicts",
     "Plan", "Step", "Primitive", "PrimitiveType", "SDof", "Unremoved", "Cost", "Timings",
     "direction_label", "RestOverlap",
-    "Grasp", "Hand", "ParallelGripper", "SuctionCup", "Screwdriver", "NutRunner", "HAND_CLASSES", "ToolKind", "Box",
+    "Grasp", "Hand", "ParallelGripper", "SuctionCup", "Screwdriver", "NutRunner", "HexKey", "HAND_CLASSES", "ToolKind", "Box",
 ]

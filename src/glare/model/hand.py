@@ -7,8 +7,8 @@ and checked by :mod:`glare.verify`.
 Every hand is a few axis-aligned boxes in its **tool frame**:
 
 - the origin is the tool centre point (TCP): between the pads for a parallel gripper, at the
-  lip of the cup for suction, at the bit's tip for a screwdriver, at the middle of the
-  socket's mouth for a nut runner;
+  lip of the cup for suction, at the bit's tip for a screwdriver and a hexagon key, at the
+  middle of the socket's mouth for a nut runner;
 - ``+z`` is the approach direction, from the hand towards and into the part;
 - parallel jaws close along ``±y``; the pads are centred on the TCP in ``z``;
 - fingers and the body lie behind the TCP (at negative ``z``), the flange at the body's back.
@@ -26,8 +26,8 @@ import numpy as np
 
 from .assembly import readonly
 
-__all__ = ["ToolKind", "Box", "ParallelGripper", "SuctionCup", "Screwdriver", "NutRunner", "Hand", "HAND_CLASSES",
-           "Grasp"]
+__all__ = ["ToolKind", "Box", "ParallelGripper", "SuctionCup", "Screwdriver", "NutRunner", "HexKey", "Hand",
+           "HAND_CLASSES", "Grasp"]
 
 
 class ToolKind(enum.StrEnum):
@@ -35,6 +35,7 @@ class ToolKind(enum.StrEnum):
     SUCTION = "suction"          # a cup on a flat face
     SCREWDRIVER = "screwdriver"  # a bit in a fastener's head; drives twist primitives
     SOCKET = "socket"            # a hexagon socket over a nut or bolt head; twists and holds it
+    HEX_KEY = "hexkey"           # a hexagon key bit in a hexagon drive; twists and holds it
 
 
 # Triangles of a box whose corners come in the order of `Box.corners`, outward normals.
@@ -309,9 +310,9 @@ class NutRunner:
     """
 
     name: str = "socket"
-    sizes: tuple[float, ...] = (5.5, 6.0, 6.35, 7.0, 7.94, 8.0, 9.53, 10.0, 11.0, 11.11, 12.0, 12.7, 13.0, 14.0,
-                                14.29, 15.0, 15.88, 16.0, 17.0, 17.46, 18.0, 19.0, 19.05, 20.64, 21.0, 22.0,
-                                22.23, 23.81, 24.0, 25.4, 27.0, 30.0)
+    sizes: tuple[float, ...] = (5.5, 6.0, 7.0, 8.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0, 16.0, 17.0, 18.0, 19.0,
+                                21.0, 22.0, 24.0, 27.0, 30.0, 6.35, 7.9375, 9.525, 11.1125, 12.7, 14.2875, 15.875,
+                                17.4625, 19.05, 20.6375, 22.225, 23.8125, 25.4)
     wall: float = 3.0
     depth: float = 40.0
     body: tuple[float, float, float] = (50.0, 50.0, 150.0)
@@ -379,10 +380,79 @@ class NutRunner:
         return _scaled(self, factor, ("sizes", "wall", "depth", "body"))
 
 
-Hand = ParallelGripper | SuctionCup | Screwdriver | NutRunner
+@dataclass(frozen=True, slots=True)
+class HexKey:
+    """A driver with hexagon key bits: the key goes into a hexagon drive (a plug's or a socket
+    head's) along its axis, turns it and holds it for the pull and put (a magnetic bit).
+
+    The key is drawn as the largest box inside its hexagon: across its flats along x, as wide
+    along y as the hexagon is at those flats (``width / sqrt(3)``), so the box stays inside any
+    drive the key fits.
+
+    Attributes
+    ----------
+    name : str
+    sizes : tuple of float
+        Keys across flats the driver can take from its rack, mm (by default metric 1.5-14
+        and inch 1/16"-1/2", as in the shipped ``robot.toml``).
+    length : float
+        From the key's tip (the TCP) back to the driver, mm.
+    body : (float, float, float)
+        The driver behind the key, size along x, y and z, mm.
+    grasp_s, release_s : float
+    """
+
+    name: str = "hexkey"
+    sizes: tuple[float, ...] = (1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 14.0, 1.5875, 2.3812, 3.175,
+                                3.9687, 4.7625, 5.5562, 6.35, 7.9375, 9.525, 12.7)
+    length: float = 60.0
+    body: tuple[float, float, float] = (50.0, 50.0, 150.0)
+    grasp_s: float = 0.8
+    release_s: float = 0.3
+
+    @property
+    def kind(self) -> ToolKind:
+        return ToolKind.HEX_KEY
+
+    def open_width(self, width: float) -> float:
+        """The key does not open: it goes in at its size `width`."""
+        return width
+
+    @property
+    def flange_offset(self) -> float:
+        return self.length + self.body[2]
+
+    def fits(self, across_flats: float, play: float) -> float | None:
+        """The largest key of :attr:`sizes` that goes into a drive `across_flats` wide with at
+        most `play` to spare (both in the hand's units), or None."""
+        fitting = [s for s in self.sizes if s <= across_flats * (1.0 + 1e-6) and across_flats - play <= s]
+        return max(fitting) if fitting else None
+
+    def boxes(self, width: float = 0.0) -> tuple[Box, ...]:
+        """The key of size `width` across flats (flats facing ±x) and the driver, tool frame.
+
+        >>> [b.name for b in HexKey().boxes(6.0)]
+        ['key', 'body']
+        >>> [round(float(v), 3) for v in HexKey().boxes(6.0)[0].half_extents]
+        [3.0, 1.732, 30.0]
+        """
+        if width <= 0:
+            width = min(self.sizes)
+        half_y = width / (2.0 * np.sqrt(3.0))
+        bx, by, bz = self.body
+        return (
+            _box("key", (-width / 2.0, -half_y, -self.length), (width / 2.0, half_y, 0.0)),
+            _box("body", (-bx / 2, -by / 2, -self.flange_offset), (bx / 2, by / 2, -self.length)),
+        )
+
+    def scaled(self, factor: float) -> "HexKey":
+        return _scaled(self, factor, ("sizes", "length", "body"))
+
+
+Hand = ParallelGripper | SuctionCup | Screwdriver | NutRunner | HexKey
 #: The hand class of each tool kind (the cell file and the plan and task files build them).
 HAND_CLASSES = {ToolKind.PARALLEL: ParallelGripper, ToolKind.SUCTION: SuctionCup,
-                ToolKind.SCREWDRIVER: Screwdriver, ToolKind.SOCKET: NutRunner}
+                ToolKind.SCREWDRIVER: Screwdriver, ToolKind.SOCKET: NutRunner, ToolKind.HEX_KEY: HexKey}
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -395,13 +465,13 @@ class Grasp:
         The hand's name in the cell file (``gripper``, ``suction``, ``screwdriver``, ``socket``).
     kind : ToolKind
     contacts : (k, 3) float
-        World points where pads, cup, bit or socket touch the part: two for a parallel grasp
-        (one per pad) and a socket (one per flat its x walls bear on), one otherwise.
+        World points where pads, cup, bit, socket or key touch the part: two for a parallel
+        grasp (one per pad), a socket and a key (one per flat they bear on), one otherwise.
     approach : (3,) float
         Unit vector along which the hand comes in; equals ``pose[:3, 2]``.
     width : float
-        Jaw opening at the grasp, or the socket's opening across flats, assembly units; 0 for
-        suction and screwdriver.
+        Jaw opening at the grasp, the socket's opening or the key's size across flats,
+        assembly units; 0 for suction and screwdriver.
     pose : (4, 4) float
         The tool frame in the world (assembly frame and units) at the grasp.
     quality : float

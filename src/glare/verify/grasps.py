@@ -7,9 +7,10 @@ A grasp is judged in the four moments a cell lives through, each with the hand's
    a parallel grasp's two points sit on its pads' inner faces, the surface normals there
    lie within the friction cone of the closing axis (``atan(mu)``), and its width within
    the stroke; a suction contact sits at the lip's centre on a face that faces the cup; a
-   socket's opening is one of the runner's sizes, its two contacts sit on opposite flats of
-   its hexagon (normals along ±x, within the play of the opening), and the held part fills
-   the hexagon: each of the six flat directions meets its surface within that play.
+   socket's opening (a hexagon key's size) is one of the tool's, its two contacts sit on
+   opposite flats (normals along ±x, within the play), and the held part's surface is that
+   hexagon round the socket (in the key's drive): each of the six flat directions meets it
+   within the play, and each corner direction reaches at least half-way to the corner.
 2. **approach**: the hand, its jaws opened to ``open_width``, comes in along ``approach``
    from beyond the assembly to the grasp: swept along ``-approach`` from the grasp pose, it
    must not enter any part in place, the ones it is about to take included.
@@ -134,12 +135,12 @@ class GraspReplay:
                         f"{lo:.4g}-{hi:.4g} {self.replay.units}")
             if len(grasp.contacts) != 2:
                 return f"a parallel grasp has 2 contacts, this one {len(grasp.contacts)}"
-        elif hand.kind is ToolKind.SOCKET:
+        elif hand.kind in (ToolKind.SOCKET, ToolKind.HEX_KEY):
             if not any(abs(grasp.width - size) <= 1e-6 * size for size in hand.sizes):
-                return (f"its grasp opens the socket to {grasp.width:.4g} {self.replay.units}, which is none of "
-                        f"the {hand.name}'s sizes")
+                return (f"its grasp takes a {hand.kind} {grasp.width:.4g} {self.replay.units} across flats, which "
+                        f"is none of the {hand.name}'s sizes")
             if len(grasp.contacts) != 2:
-                return f"a socket grasp has 2 contacts, this one {len(grasp.contacts)}"
+                return f"a {hand.kind} grasp has 2 contacts, this one {len(grasp.contacts)}"
         elif len(grasp.contacts) != 1:
             return f"a {hand.kind} grasp has 1 contact, this one {len(grasp.contacts)}"
         return ""
@@ -172,8 +173,8 @@ class GraspReplay:
                 worst = float(np.degrees(np.arccos(np.clip(cosine.min(), -1, 1))))
                 return (f"its grasp slips: a contact normal is {worst:.1f}° off the closing axis, beyond the "
                         f"friction cone of {np.degrees(np.arctan(hand.friction)):.1f}° (mu {hand.friction:g})")
-        elif hand.kind is ToolKind.SOCKET:
-            return self._socket(mesh, grasp, local, normals, depth)
+        elif hand.kind in (ToolKind.SOCKET, ToolKind.HEX_KEY):
+            return self._hexagon(mesh, grasp, local, normals, depth, inner=hand.kind is ToolKind.HEX_KEY)
         else:
             if np.linalg.norm(local[0]) > _OFF_SURFACE_DEPTHS * depth + (0.0 if hand.kind is ToolKind.SUCTION
                                                                          else hand.bit_diameter / 2.0):
@@ -182,42 +183,49 @@ class GraspReplay:
                 return "its suction cup does not sit on a face that faces it"
         return ""
 
-    def _socket(self, mesh, grasp: Grasp, local: np.ndarray, normals: np.ndarray, depth: float) -> str:
-        """A socket's contacts on opposite flats inside its opening, and the held part filling
-        its hexagon at the contacts' height."""
+    def _hexagon(self, mesh, grasp: Grasp, local: np.ndarray, normals: np.ndarray, depth: float, *,
+                 inner: bool) -> str:
+        """A socket's (a key's, `inner`) contacts on opposite flats within its play, and the held
+        part's hexagon round the socket (in the key's drive) at the contacts' height: it turns."""
         hand = self.hands[grasp.tool]
         play = _SOCKET_PLAY_SHARE * grasp.width + _SOCKET_PLAY_MM / mm_per_unit(self.replay.units)
         slack = _OFF_SURFACE_DEPTHS * depth
         half = grasp.width / 2.0
-        inside = (np.abs(local[:, 0]) >= half - play - slack) & (np.abs(local[:, 0]) <= half + slack) \
-            & (np.abs(local[:, 1]) <= grasp.width / (2.0 * np.sqrt(3.0)) + slack) \
-            & (local[:, 2] <= slack) & (local[:, 2] >= -hand.depth - slack)
+        # A socket's flats lie up to the play inside its opening, a drive's up to it outside the key.
+        near, far = (half - slack, half + play + slack) if inner else (half - play - slack, half + slack)
+        reach_back = hand.length if inner else hand.depth
+        tool = "key" if inner else "socket"
+        inside = (np.abs(local[:, 0]) >= near) & (np.abs(local[:, 0]) <= far) \
+            & (np.abs(local[:, 1]) <= far / np.sqrt(3.0)) \
+            & (local[:, 2] <= slack) & (local[:, 2] >= -reach_back - slack)
         if not inside.all() or np.sign(local[0, 0]) == np.sign(local[1, 0]):
-            return "its socket contacts do not sit on two opposite flats inside its opening"
+            return f"its {tool} contacts do not sit on two opposite flats within its play"
         x = grasp.pose[:3, 0]
         if (np.abs(normals @ x) < np.cos(np.radians(_SOCKET_NORMAL_DEG))).any():
-            return "its socket bears on no flat: a contact normal is off the socket's flat"
-        # Rays from the axis at the contacts' height towards each of the six flats.
+            return f"its {tool} bears on no flat: a contact normal is off the {tool}'s flat"
+        # Rays from the axis at the contacts' height towards each of the six flats, then each
+        # corner: the part's surface is the hexagon's (the outermost hit round a nut, the
+        # first out of the axis in a drive).
         level = grasp.pose[:3, 3] + grasp.approach * float(np.mean(local[:, 2]))
         angles = np.arange(6) * (np.pi / 3.0)
-        rays = np.cos(angles)[:, None] * x + np.sin(angles)[:, None] * grasp.pose[:3, 1]
-        hits, ray_ids, _ = mesh.ray.intersects_location(np.repeat(level[None], 6, axis=0), rays)
-        for k in range(6):
-            reach = np.linalg.norm(hits[ray_ids == k] - level, axis=1)
-            reach = reach[reach > 1e-9]
-            if not len(reach) or not half - play - slack <= float(reach.max()) <= half + slack:
-                return (f"its socket's hexagon is not the part's: {np.degrees(angles[k]):.0f}° round its axis the "
-                        f"surface is not within the opening's play of its flat")
-        # Towards the corners the part reaches at least half-way from the flats: a hexagon the
-        # socket turns, not a round collar it would spin on.
-        corners = np.cos(angles + np.pi / 6.0)[:, None] * x + np.sin(angles + np.pi / 6.0)[:, None] * grasp.pose[:3, 1]
-        hits, ray_ids, _ = mesh.ray.intersects_location(np.repeat(level[None], 6, axis=0), corners)
+        y = grasp.pose[:3, 1]
         corner = grasp.width / np.sqrt(3.0)
-        for k in range(6):
-            reach = np.linalg.norm(hits[ray_ids == k] - level, axis=1)
-            if not len(reach) or float(reach.max()) < 0.5 * (half + corner) - depth:
-                return (f"its socket has nothing to turn: {np.degrees(angles[k]) + 30:.0f}° round its axis the part "
-                        f"does not fill the hexagon's corner")
+        for offset, check in ((0.0, "flat"), (np.pi / 6.0, "corner")):
+            rays = np.cos(angles + offset)[:, None] * x + np.sin(angles + offset)[:, None] * y
+            hits, ray_ids, _ = mesh.ray.intersects_location(np.repeat(level[None], 6, axis=0), rays)
+            for k in range(6):
+                reach = np.linalg.norm(hits[ray_ids == k] - level, axis=1)
+                reach = reach[reach > 1e-9]
+                at = (float(reach.min()) if inner else float(reach.max())) if len(reach) else np.inf
+                degrees = np.degrees(angles[k] + offset)
+                if check == "flat" and not near <= at <= far:
+                    return (f"its {tool}'s hexagon is not the part's: {degrees:.0f}° round its axis the surface "
+                            f"is not within the play of its flat")
+                # Towards the corners the hexagon reaches at least half-way past the flats: the
+                # tool turns it, and does not spin in a round collar or bore.
+                if check == "corner" and (not np.isfinite(at) and not inner or at < 0.5 * (half + corner) - depth):
+                    return (f"its {tool} has nothing to turn: {degrees:.0f}° round its axis the part does not "
+                            f"reach the hexagon's corner")
         return ""
 
     def _socket_ring(self, grasp: Grasp, hand: Hand, width: float) -> tuple[np.ndarray, np.ndarray]:
@@ -253,7 +261,7 @@ class GraspReplay:
             self.replay.solids[name] = piece
             label = f"{hand.name} {box.name}" + (" (jaws open)" if state == "open" and
                                                  hand.kind is ToolKind.PARALLEL else "")
-            out.append((piece, label, box.name.startswith("pad")))
+            out.append((piece, label, box.name.startswith("pad") or box.name == "key"))
         return out
 
     def _rest(self, piece: Solid, remaining: list[str], held: tuple[str, ...]) -> str:

@@ -381,7 +381,7 @@ REPLAY_ALLOWANCE_MM = 0.5
 #: How far (mm) a part may end from where the task says: IK and sampling leave microns.
 _PLACEMENT_TOL_MM = 0.1
 #: The hand boxes that hold a part: a parallel gripper's pads, a cup, a screwdriver's bit.
-_HOLDING = ("pad", "cup", "bit")
+_HOLDING = ("pad", "cup", "bit", "socket", "key")
 #: Contact type bits: movers (links, hand, carried parts) collide with parts in place only.
 _MOVER, _OBSTACLE = (1, 0), (0, 1)
 
