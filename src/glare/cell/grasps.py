@@ -11,10 +11,7 @@ Candidates come from the part's geometry alone, once per part (:func:`grasp_cand
   faces' common outline covers at least a tenth of the pad (or half the common outline,
   where that is smaller). Each pair gives grasps from eight approach directions about the jaw
   axis, with the pads at three depths (a quarter, half and all of the pad on the part), so a
-  block in a pocket can be pinched above the rim. A shaft is pinched from the side at its
-  centre of mass and over either end, end-on over the end it is approached from, with a
-  tenth or a quarter of the pad on it there: a pin that stands a few millimetres out of its
-  hole is held by what stands out.
+  block in a pocket can be pinched above the rim.
 - **Suction grasps**: plane faces of at least the cup's ``min_flat_area`` whose outline holds
   the cup's disc round its pole of inaccessibility, or round the
   centre of mass's foot where the disc fits there.
@@ -69,8 +66,6 @@ _APPROACHES = 8
 _DEPTHS = (0.25, 0.5, 1.0)
 #: Share of the pad that must lie on both faces (or of their common outline, if smaller).
 _MIN_CONTACT = 0.1
-#: Shares of a pad on a shaft's exposed end (the least is the contact share above).
-_END_SHARES = (_MIN_CONTACT, 0.25)
 #: Candidates checked per removal before the step is judged to have no grasp; those whose hand
 #: enters the held part itself (a pad over a shoulder, a finger through a flange) count apart.
 _MAX_CHECKS = 32
@@ -446,26 +441,20 @@ def _shafts(part: Part, gripper: ParallelGripper, com: np.ndarray, up: np.ndarra
                 x = _cross(y, z)
                 # The pad's extent along the axis, and where its centre can sit.
                 reach = abs(x @ a) * gripper.pad_width + abs(z @ a) * gripper.pad_length
-                if abs(z @ a) > 0.5:
-                    # End-on: the pad's tip a tenth or a quarter of its length over the end.
+                if abs(z @ a) > 0.5:  # end-on: the pad tip a quarter of its length over the end
                     start = lo if z @ a > 0 else hi
-                    centres = [start + np.sign(z @ a) * (share - 0.5) * gripper.pad_length for share in _END_SHARES]
-                else:
-                    # From the side: at the centre of mass, and over either end with a tenth or a
-                    # quarter of the pad on the shaft (a pin standing out of its hole).
-                    centres = [float(np.clip((com - f.origin) @ a, lo, hi))]
-                    centres += [end + side * (0.5 - share) * reach for end, side in ((hi, 1.0), (lo, -1.0))
-                                for share in _END_SHARES]
-                for centre in centres:
+                    centre = start + np.sign(z @ a) * (0.25 * gripper.pad_length - gripper.pad_length / 2.0)
                     centre = float(np.clip(centre, lo - reach / 2.0, hi + reach / 2.0))
-                    covered = min(centre + reach / 2.0, hi) - max(centre - reach / 2.0, lo)
-                    if covered < min(_MIN_CONTACT * reach, 0.5 * (hi - lo)) - 1e-9 * reach:
-                        continue
-                    # A line contact: its band where the pad is within a hundredth of r of the shaft.
-                    # The contacts: mid-way along the stretch of the shaft under the pads.
-                    touch = 0.5 * (min(centre + reach / 2.0, hi) + max(centre - reach / 2.0, lo))
-                    out.append((f.origin + a * centre, f.origin + a * touch, y, z,
-                                min(covered * 0.28 * f.radius / pad_area, 1.0), f.radius, f.triangles))
+                else:
+                    centre = float(np.clip((com - f.origin) @ a, lo, hi))
+                covered = min(centre + reach / 2.0, hi) - max(centre - reach / 2.0, lo)
+                if covered < min(_MIN_CONTACT * reach, 0.5 * (hi - lo)):
+                    continue
+                # A line contact: its band where the pad is within a hundredth of r of the shaft.
+                # The contacts: mid-way along the stretch of the shaft under the pads.
+                touch = 0.5 * (min(centre + reach / 2.0, hi) + max(centre - reach / 2.0, lo))
+                out.append((f.origin + a * centre, f.origin + a * touch, y, z,
+                            min(covered * 0.28 * f.radius / pad_area, 1.0), f.radius, f.triangles))
     if not out:
         return []
     grasps = []
