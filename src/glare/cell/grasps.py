@@ -784,8 +784,9 @@ class Holder:
         state : iterable of str
             Parts in place (the moved ones among them are skipped).
         twist : bool
-            The step twists a fastener out along `direction`: the screwdriver's bit goes onto
-            its head along the axis, and holds it for the pull and put.
+            The step twists a fastener out along `direction`: a socket over its hexagon, a key
+            in its hexagon drive or else the screwdriver's bit on its head goes on along the
+            axis, and holds it for the pull and put.
 
         Returns
         -------
