@@ -4,13 +4,14 @@ import numpy as np
 import pytest
 import trimesh
 
-from glare.cell.grasps import Holder, grasp_candidates
+from glare.cell.grasps import Holder, grasp_candidates, hexagon, key_grasp, socket_grasp
 from glare.cell.tools import default_cell
 from glare.geometry.sweep import CollisionWorld
-from glare.model import Assembly, Part
+from glare.model import Assembly, Grasp, Part, Plan, Step
 from glare.model.hand import ToolKind
 from glare.model.relation import RelationalModel
 from glare.planning import plan
+from glare.verify import validate
 
 
 def _box(name, size, at) -> Part:
@@ -133,16 +134,23 @@ def test_glare_plan_exits_3_for_a_plan_no_cell_can_run(tmp_path, capsys):
     assert main(["validate", str(folder), str(out)]) == 0
 
 
-def test_twist_steps_keep_the_screwdriver_and_groups_get_a_grasp_on_the_unit():
+def test_twist_steps_keep_a_driving_tool_and_groups_get_a_grasp_on_the_unit():
     from glare import examples
 
     bolted = plan(examples.load("bolted_plate"), examples.truth("bolted_plate"), cell=default_cell())
     twists = [s for s in bolted.steps if any(p.type == "twist" for p in s.primitives)]
     assert len(twists) == 4
     for step in twists:
-        assert step.grasp.tool == "screwdriver" and step.grasp.kind is ToolKind.SCREWDRIVER
-        # The bit comes down onto the head along the screw's axis, against the way it leaves.
+        # A hexagon head takes the socket, any other head the screwdriver's bit.
+        has_hexagon = hexagon(examples.load("bolted_plate").part(step.part)) is not None
+        kind = ToolKind.SOCKET if has_hexagon else ToolKind.SCREWDRIVER
+        assert step.grasp.kind is kind and step.grasp.tool == kind.value
+        # The tool comes down onto the head along the screw's axis, against the way it leaves.
         assert step.grasp.approach @ np.asarray(step.direction) == pytest.approx(-1.0)
+    assert validate(examples.load("bolted_plate"), bolted).valid
+    without = plan(examples.load("bolted_plate"), examples.truth("bolted_plate"),
+                   cell=default_cell().without("socket"))
+    assert all(s.grasp.kind is ToolKind.SCREWDRIVER for s in without.steps if s.part in {t.part for t in twists})
     assert bolted.executable
     links = plan(examples.load("interlocked"), RelationalModel(), groups=True, cell=default_cell())
     unit = next(s for s in links.steps if s.is_group)
@@ -203,3 +211,222 @@ def test_a_bit_finds_no_drive_in_a_bore_wider_than_itself():
 def _union(a, b):
     mesh = a.union(b, engine="manifold")
     return mesh.vertices, mesh.faces
+
+
+# -- the socket (nut runner) ---------------------------------------------------------------
+
+
+def _nut_on_bolt(*extra: Part, nut_height=6.5, across_flats=13.0, bolt_above=4.0) -> Assembly:
+    """An M8 hexagon nut (13 mm across flats) on a bolt through a 10 mm plate, its round head below."""
+    plate = trimesh.creation.box((100, 100, 10))
+    plate.apply_translation((0, 0, 5))
+    hole = trimesh.creation.cylinder(radius=4.0, height=30, sections=48)
+    plate = plate.difference(hole, engine="manifold")
+    shaft = trimesh.creation.cylinder(radius=4.0, height=15 + nut_height + bolt_above, sections=48)
+    shaft.apply_translation((0, 0, -5 + (15 + nut_height + bolt_above) / 2))
+    head = trimesh.creation.cylinder(radius=7.0, height=5.0, sections=48)
+    head.apply_translation((0, 0, -2.5))
+    bolt = shaft.union(head, engine="manifold")
+    nut = trimesh.creation.cylinder(radius=across_flats / np.sqrt(3.0), height=nut_height, sections=6)
+    nut = nut.difference(trimesh.creation.cylinder(radius=4.0, height=2 * nut_height, sections=48), engine="manifold")
+    nut.apply_translation((0, 0, 10 + nut_height / 2))
+    parts = [Part("plate", plate.vertices, plate.faces), Part("bolt", bolt.vertices, bolt.faces),
+             Part("nut", nut.vertices, nut.faces)]
+    return Assembly("nut", tuple(parts) + extra)
+
+
+def _socket_only():
+    return default_cell().without("parallel").without("suction").without("screwdriver")
+
+
+def test_a_hexagon_nut_is_found_with_its_axis_and_flats():
+    found = hexagon(_nut_on_bolt().part("nut"))
+    assert found is not None
+    assert abs(found.axis @ [0, 0, 1]) == pytest.approx(1.0, abs=1e-6)
+    assert found.across_flats == pytest.approx(13.0, abs=1e-6)
+    assert sorted(abs(x) for x in found.span) == pytest.approx([10.0, 16.5], abs=1e-6)
+    # A round part has none, and neither has a plain block (four sides, not six).
+    assert hexagon(_nut_on_bolt().part("bolt")) is None
+    assert hexagon(_box("block", (13, 13, 6), (0, 0, 0))) is None
+
+
+def test_a_nut_on_a_bolt_gets_a_socket_the_checker_accepts():
+    assembly = _nut_on_bolt()
+    result = plan(assembly, RelationalModel(), cell=_socket_only())
+    step = result.step("nut")
+    assert result.steps[0].part == "nut"
+    grasp = step.grasp
+    assert grasp is not None and grasp.kind is ToolKind.SOCKET and grasp.tool == "socket"
+    assert grasp.width == pytest.approx(13.0)  # the rack's 13 mm socket
+    assert grasp.approach @ [0, 0, 1] == pytest.approx(-1.0)  # slides on from above, where the nut goes
+    # Its mouth stays off the plate; the bolt end (4 mm above the nut) fits inside the socket.
+    assert 10.0 < grasp.pose[2, 3] < 16.5
+    report = validate(assembly, result)
+    assert not [f for f in report.failures if f.reason == "grasp"], report
+    assert report.checks["grasps"]["checked"] >= 1
+
+
+def test_a_twisted_nut_takes_the_socket_before_the_screwdriver():
+    assembly = _nut_on_bolt()
+    world = CollisionWorld(assembly)
+    holder = Holder(assembly, default_cell(), world)
+    hold = holder.hold(["nut"], [0, 0, 1], assembly.names, twist=True)
+    assert hold.grasp is not None and hold.grasp.kind is ToolKind.SOCKET
+    # Without the runner the bit finds no drive in the nut's bore.
+    no_socket = Holder(assembly, default_cell().without("socket"), world)
+    hold = no_socket.hold(["nut"], [0, 0, 1], assembly.names, twist=True)
+    assert hold.grasp is None and "no drive" in hold.reason
+
+
+def test_no_socket_for_a_nut_too_deep_on_its_bolt_or_off_the_rack():
+    # A bolt end standing 45 mm out of the nut reaches the drive behind the 40 mm socket.
+    long_bolt = _nut_on_bolt(bolt_above=45.0)
+    hold = Holder(long_bolt, _socket_only(), CollisionWorld(long_bolt)).hold(["nut"], [0, 0, 1], long_bolt.names)
+    assert hold.grasp is None and "bolt" in hold.blockers
+    # 13.6 mm across flats: the 13 mm socket is too small, the 14 mm one too loose.
+    odd = _nut_on_bolt(across_flats=13.6)
+    hold = Holder(odd, _socket_only(), CollisionWorld(odd)).hold(["nut"], [0, 0, 1], odd.names, twist=True)
+    assert hold.grasp is None and "no socket" in hold.reason
+
+
+def test_a_socket_beside_a_wall_is_refused_by_planner_and_checker():
+    # A wall 1 mm off one of the nut's corners: inside the socket's wall.
+    wall = _box("wall", (4, 40, 20), (13.0 / np.sqrt(3.0) + 1.0 + 2.0, 0, 20))
+    assembly = _nut_on_bolt(wall)
+    runner = default_cell().socket
+    grasp = socket_grasp(assembly.part("nut"), runner, np.array([0.0, 0.0, 1.0]))
+    assert isinstance(grasp, Grasp)
+    hold = Holder(assembly, _socket_only(), CollisionWorld(assembly)).hold(["nut"], [0, 0, 1], assembly.names)
+    assert hold.grasp is None and "wall" in hold.blockers and "socket" in hold.reason
+    steps = [Step(index=0, part="nut", level=0, sdof="free", direction=(0.0, 0.0, 1.0), distance=200.0, grasp=grasp)]
+    forced = Plan("nut", "", tuple(assembly.names), False, tuple(steps), hands=(runner,))
+    failures = [f for f in validate(assembly, forced).failures if f.reason == "grasp"]
+    assert failures and failures[0].hit == ("wall",) and "socket" in failures[0].detail
+
+
+def test_a_pin_in_the_socket_corner_is_seen_past_the_box_tube():
+    # A thin pin beside a flat, inside the rectangle the socket's boxes leave open but inside
+    # the socket's real walls: the corner prisms see it, as the checker's exact walls do.
+    assembly = _nut_on_bolt()
+    runner = default_cell().socket
+    grasp = socket_grasp(assembly.part("nut"), runner, np.array([0.0, 0.0, 1.0]))
+    at = grasp.pose[:3, :3] @ [5.0, 6.5, 0.0]
+    pin = trimesh.creation.cylinder(radius=0.3, height=6.0, sections=16)
+    pin.apply_translation((at[0], at[1], 13.0))
+    assembly = _nut_on_bolt(Part("pin", pin.vertices, pin.faces))
+    inside_tube = [b for b in runner.boxes(grasp.width) if b.name.startswith("socket")]
+    local = (np.array([at[0], at[1], 13.0]) - grasp.pose[:3, 3]) @ grasp.pose[:3, :3]
+    assert not any(np.all(np.abs(local - b.center) <= b.half_extents) for b in inside_tube)
+    hold = Holder(assembly, _socket_only(), CollisionWorld(assembly)).hold(["nut"], [0, 0, 1], assembly.names)
+    assert hold.grasp is None and "pin" in hold.blockers
+    steps = [Step(index=0, part="nut", level=0, sdof="free", direction=(0.0, 0.0, 1.0), distance=200.0, grasp=grasp)]
+    forced = Plan("nut", "", tuple(assembly.names), False, tuple(steps), hands=(runner,))
+    failures = [f for f in validate(assembly, forced).failures if f.reason == "grasp"]
+    assert failures and failures[0].hit == ("pin",)
+
+
+def test_grasps_whose_hand_enters_the_part_itself_spend_no_check(monkeypatch):
+    # A 30 mm stem under a 100 mm head (wider than the stroke): every pinch of the stem from
+    # above, where the part goes, would pass through the head; from the side it holds.
+    from glare.cell import grasps
+
+    head = trimesh.creation.box((100, 100, 10))
+    head.apply_translation((0, 0, 95))
+    stem = trimesh.creation.box((30, 30, 80))
+    stem.apply_translation((0, 0, 50))
+    ell = head.union(stem, engine="manifold")
+    base = _box("base", (300, 300, 10), (0, 0, 5))
+    assembly = Assembly("ell", (base, Part("ell", ell.vertices, ell.faces)))
+    cell = default_cell().without("suction")
+    holder = Holder(assembly, cell, CollisionWorld(assembly))
+    up, names = np.array([0.0, 0.0, 1.0]), frozenset(assembly.names)
+    verdicts = [holder._blocked(g, ("ell",), up, names)[0] for g in
+                grasps._ranked(holder.candidates("ell").grasps, up)]
+    first_clear = next(k for k, hit in enumerate(verdicts) if hit is None)
+    itself = sum(hit[1] == "ell" for hit in verdicts[:first_clear])
+    assert verdicts[0][1] == "ell" and itself >= 1  # the best-ranked grasps enter the part
+    # As many checks as the grasps before the first clear one that hit another part: those
+    # that enter the part itself do not use them up.
+    checks = max(first_clear - itself, 1)
+    assert first_clear >= checks  # counted as before, the checks would run out first
+    monkeypatch.setattr(grasps, "_MAX_CHECKS", checks)
+    fresh = Holder(assembly, cell, CollisionWorld(assembly))
+    hold = fresh.hold(["ell"], [0, 0, 1], assembly.names)
+    assert hold.grasp is not None
+    assert fresh._blocked(hold.grasp, ("ell",), np.array([0.0, 0.0, 1.0]), frozenset(assembly.names))[0] is None
+
+
+def test_the_socket_draws_in_pictures_and_failure_pages():
+    from glare.annotate.failure import hand_boxes
+    from glare.report.render import with_hand
+
+    assembly = _nut_on_bolt()
+    result = plan(assembly, RelationalModel(), cell=_socket_only())
+    grasp = result.step("nut").grasp
+    drawn = next(h for h in hand_boxes(result) if h.get("tool") == "socket")
+    assert len(drawn["boxes"]) == 5
+    # The walls stand round the nut's axis, from the mouth back past the nut's top.
+    corners = np.concatenate([np.asarray(b) for b in drawn["boxes"][:4]])
+    assert corners[:, 2].min() == pytest.approx(grasp.pose[2, 3]) and corners[:, 2].max() > 16.5
+    assert np.allclose(corners[:, :2].mean(axis=0), 0.0, atol=1e-6)
+    shown, colors = with_hand(assembly, result.hand("socket"), grasp)
+    assert {n for n in shown.names if n.startswith("hand:")} == {"hand:socket_left", "hand:socket_right",
+                                                                "hand:socket_front", "hand:socket_back", "hand:body"}
+    assert set(colors) == {n for n in shown.names if n.startswith("hand:")}
+
+
+# -- the hexagon key ------------------------------------------------------------------------
+
+
+def _plug_in_counterbore(drive=6.0, sections=6) -> Assembly:
+    """A round plug flush in a plate's counterbore, with a hexagon drive `drive` across flats
+    (a round bore as wide, with `sections` > 6) 8 mm deep in its top."""
+    plate = trimesh.creation.box((100, 100, 20))
+    plate.apply_translation((0, 0, 10))
+    bore = trimesh.creation.cylinder(radius=9.0, height=10.0, sections=64)
+    bore.apply_translation((0, 0, 15.0 + 0.01))
+    plate = plate.difference(bore, engine="manifold")
+    plug = trimesh.creation.cylinder(radius=9.0, height=10.0, sections=64)
+    plug.apply_translation((0, 0, 15.0))
+    radius = drive / np.sqrt(3.0) if sections == 6 else drive / 2.0
+    hole = trimesh.creation.cylinder(radius=radius, height=8.0 + 1.0, sections=sections)
+    hole.apply_translation((0, 0, 20.0 - 8.0 + 4.5))
+    plug = plug.difference(hole, engine="manifold")
+    return Assembly("plug", (Part("plate", plate.vertices, plate.faces), Part("plug", plug.vertices, plug.faces)))
+
+
+def test_a_flush_plug_is_held_by_a_hexagon_key_the_checker_accepts():
+    assembly = _plug_in_counterbore()
+    assert hexagon(assembly.part("plug")) is None  # no hexagon outside: no socket
+    found = hexagon(assembly.part("plug"), inner=True)
+    assert found is not None and found.across_flats == pytest.approx(6.0, abs=1e-6)
+    result = plan(assembly, RelationalModel(), cell=default_cell())
+    step = result.step("plug")
+    grasp = step.grasp
+    assert grasp is not None and grasp.kind is ToolKind.HEX_KEY and grasp.width == pytest.approx(6.0)
+    assert grasp.approach @ [0, 0, 1] == pytest.approx(-1.0)
+    assert 12.0 < grasp.pose[2, 3] < 20.0  # the key's tip in the drive, off its bottom
+    report = validate(assembly, result)
+    assert not [f for f in report.failures if f.reason == "grasp"], report
+    # In the plate, the flush plug offers the gripper and the cup nothing; the key holds it.
+    world = CollisionWorld(assembly)
+    hold = Holder(assembly, default_cell(), world).hold(["plug"], [0, 0, 1], assembly.names)
+    assert hold.grasp is not None and hold.grasp.kind is ToolKind.HEX_KEY
+    hold = Holder(assembly, default_cell().without("hexkey"), world).hold(["plug"], [0, 0, 1], assembly.names)
+    assert hold.grasp is None and "plate" in hold.blockers
+
+
+def test_a_key_in_a_round_bore_is_refused_by_the_checker():
+    round_bore = _plug_in_counterbore(sections=64)
+    assert hexagon(round_bore.part("plug"), inner=True) is None
+    # The hexagon plug's key grasp, forced onto the round bore of the same width.
+    key = next(h for h in default_cell().hands.values() if h.kind is ToolKind.HEX_KEY)
+    grasp = key_grasp(_plug_in_counterbore().part("plug"), key, np.array([0.0, 0.0, 1.0]))
+    steps = [Step(index=0, part="plug", level=0, sdof="free", direction=(0.0, 0.0, 1.0), distance=200.0, grasp=grasp)]
+    forced = Plan("plug", "", tuple(round_bore.names), False, tuple(steps), hands=(key,))
+    failures = [f for f in validate(round_bore, forced).failures if f.reason == "grasp"]
+    assert failures and "nothing to turn" in failures[0].detail
+    # A 6.8 mm drive: the 1/4" key (6.35 mm) is too loose in it, no key of the rack fits.
+    loose = _plug_in_counterbore(drive=6.8)
+    hold = Holder(loose, default_cell(), CollisionWorld(loose)).hold(["plug"], [0, 0, 1], loose.names, twist=True)
+    assert hold.grasp is None and "no key" in hold.reason

@@ -17,6 +17,14 @@ Candidates come from the part's geometry alone, once per part (:func:`grasp_cand
   centre of mass's foot where the disc fits there.
 - **Screwdriver**: for a twist, the bit on the fastener's head along its axis
   (:meth:`Holder.hold`).
+- **Socket** (a nut runner): for a part whose outside is a hexagonal prism (a nut, a bolt's
+  hexagon head, a hexagon standoff) that leaves along the prism's axis, the smallest socket
+  of the rack that takes its flats slides on from where the part goes, over all but the
+  lowest fifth of the prism (:func:`hexagon`, :meth:`Holder.hold`). It drives a twist before
+  the screwdriver is tried, and holds a part no gripper or cup can.
+- **Hexagon key**: likewise for a part with a hexagonal drive (a plug, a socket head) that
+  leaves along its axis: the largest key of the rack that fits goes four fifths of the way in
+  (:func:`key_grasp`).
 
 Ranking (``Grasp.quality``, higher is better): the contact area over the pad's (or disc's)
 area, less the lever arm of gravity about the grasp axis (the jaw axis; for a cup, about its
@@ -28,7 +36,8 @@ part in place (``CollisionWorld.convex_hits``, within the contact tolerance) on 
 from beyond the assembly with the jaws open (``open_width``), while the pads close, closed at
 the grasp, and swept with the part along the whole removal (until past every part of the
 assembly, so the check holds in any order that keeps the step's ``after``). Only the hand's pieces whose boxes come near a part are checked. Candidates
-are tried best first, those whose approach comes from where the part goes before the others.
+are tried best first, those whose approach comes from where the part goes before the others;
+up to 32 are checked per removal, not counting those whose hand enters the held part itself.
 """
 
 from __future__ import annotations
@@ -41,14 +50,15 @@ from shapely.ops import polylabel
 
 from ..geometry.sweep import CollisionWorld, ConvexPiece
 from ..model.assembly import Assembly, Part, SurfaceType
-from ..model.hand import Grasp, ParallelGripper, Screwdriver, SuctionCup, ToolKind
+from ..model.hand import Grasp, HexKey, NutRunner, ParallelGripper, Screwdriver, SuctionCup, ToolKind
 from ..model.plan import Plan, PrimitiveType
 from ..relations.brep import plane_frame, triangle_outline
 from ..relations.mesh_patches import segment_patches
 from ..tolerances import mm_per_unit
 from .tools import Cell
 
-__all__ = ["Candidates", "grasp_candidates", "Hold", "Holder", "plan_grasps", "executable"]
+__all__ = ["Candidates", "grasp_candidates", "Hexagon", "hexagon", "socket_grasp", "key_grasp", "Hold", "Holder", "plan_grasps",
+           "executable"]
 
 #: Approach directions per antipodal pair, evenly about the jaw axis.
 _APPROACHES = 8
@@ -56,8 +66,10 @@ _APPROACHES = 8
 _DEPTHS = (0.25, 0.5, 1.0)
 #: Share of the pad that must lie on both faces (or of their common outline, if smaller).
 _MIN_CONTACT = 0.1
-#: Candidates checked per removal before the step is judged to have no grasp.
+#: Candidates checked per removal before the step is judged to have no grasp; those whose hand
+#: enters the held part itself (a pad over a shoulder, a finger through a flange) count apart.
 _MAX_CHECKS = 32
+_MAX_SELF_HITS = 128
 #: An approach within 30 degrees of the way the part leaves comes from the free side.
 _ALIGNED = float(np.cos(np.radians(30.0)))
 #: Candidates kept per part and hand, best first.
@@ -70,6 +82,157 @@ _GRAVITY_UP = np.array([0.0, 0.0, 1.0])
 #: How much wider than the bit a drive may be and still take it, mm: a key runs in its socket
 #: with about a tenth of a millimetre of play (ISO 2936 keys against ISO 4762 sockets).
 _BIT_PLAY_MM = 0.1
+#: A socket takes flats up to this much narrower than its opening: ISO 691 wrench openings run
+#: about 1 % + 0.05 mm over the nominal; twice that for modelled (not measured) flats.
+_SOCKET_PLAY_SHARE, _SOCKET_PLAY_MM = 0.02, 0.1
+#: The share of a hexagon's height left below the socket's mouth, so its rim stays off the
+#: face the nut or head sits on.
+_SOCKET_MOUTH = 0.2
+#: Normals within this of 60 degree steps, and flats this close (share of the apothem) to one
+#: regular hexagon, make a hexagonal prism.
+_HEX_ANGLE = np.radians(1.0)
+_HEX_FIT = 0.01
+
+
+@dataclass(frozen=True)
+class Hexagon:
+    """A part's hexagonal prism (the outside of a nut or a bolt's head).
+
+    Attributes
+    ----------
+    axis : (3,) float
+        Unit axis of the prism.
+    centre : (3,) float
+        A point on the axis (part's units).
+    across_flats : float
+        Distance between opposite flats.
+    flat : (3,) float
+        Unit outward normal of one flat (perpendicular to `axis`).
+    span : (float, float)
+        Where along `axis` (``point @ axis``) all six flats exist.
+    """
+
+    axis: np.ndarray
+    centre: np.ndarray
+    across_flats: float
+    flat: np.ndarray
+    span: tuple[float, float]
+
+
+def hexagon(part: Part, *, inner: bool = False) -> Hexagon | None:
+    """The hexagonal prism of `part`'s outside: six plane faces whose outward normals lie 60
+    degrees apart round one axis, at one distance from it; the largest such hexagon, or None.
+
+    A hexagonal hole (normals pointing at the axis) is none: a socket goes round flats, not in
+    them. With `inner`, the hexagonal hole instead (a drive for a hexagon key; `flat` is then a
+    flat's normal pointing away from the axis, into the part).
+    """
+    sign = -1.0 if inner else 1.0
+    part = _faces(part)
+    planes = sorted((f for f in part.faces if f.surface is SurfaceType.PLANE and f.area > 0), key=lambda f: -f.area)
+    if len(planes) < 6:
+        return None
+    normals = np.array([f.direction / np.linalg.norm(f.direction) for f in planes])
+    origins = np.array([f.origin for f in planes])
+    best = None
+    tried = set()
+    for i, j in zip(*np.triu_indices(len(planes), 1)):
+        if abs(float(normals[i] @ normals[j]) - 0.5) > np.sin(_HEX_ANGLE):
+            continue
+        axis = _cross(normals[i], normals[j])
+        axis /= np.linalg.norm(axis)
+        if axis @ np.array([0.3, 0.5, 0.8]) < 0:
+            axis = -axis
+        key = tuple(np.round(axis, 3))
+        if key in tried:
+            continue
+        tried.add(key)
+        u, v = plane_frame(axis)
+        side = np.flatnonzero(np.abs(normals @ axis) < np.sin(_HEX_ANGLE))
+        angle = np.arctan2(normals[side] @ v, normals[side] @ u)
+        slot = (angle - angle[0]) / (np.pi / 3.0)
+        on = np.abs(slot - np.round(slot)) * (np.pi / 3.0) < _HEX_ANGLE
+        chosen = {}
+        for k, s_ in zip(side[on], np.round(slot[on]).astype(int) % 6):
+            chosen.setdefault(int(s_), int(k))  # the largest face of each direction
+        if len(chosen) != 6:
+            continue
+        ks = np.array([chosen[s_] for s_ in range(6)])
+        n2 = np.column_stack([normals[ks] @ u, normals[ks] @ v])
+        rhs = np.einsum("ij,ij->i", np.column_stack([origins[ks] @ u, origins[ks] @ v]), n2)
+        (cx, cy, apothem), *_ = np.linalg.lstsq(np.column_stack([n2, np.ones(6)]), rhs, rcond=None)
+        apothem *= sign
+        if apothem <= 0 or np.max(np.abs(n2 @ [cx, cy] + sign * apothem - rhs)) > _HEX_FIT * apothem:
+            continue
+        lo, hi = -np.inf, np.inf
+        for k in ks:
+            f = planes[k]
+            along = part.vertices[np.unique(part.triangles[f.triangles[0]:f.triangles[1]])] @ axis
+            lo, hi = max(lo, float(along.min())), min(hi, float(along.max()))
+        if hi - lo <= 0:
+            continue
+        if best is None or apothem > best.across_flats / 2.0:
+            centre = cx * u + cy * v + lo * axis
+            best = Hexagon(axis, centre, 2.0 * float(apothem), sign * normals[ks[0]], (lo, hi))
+    return best
+
+
+def socket_grasp(part: Part, runner: NutRunner, d: np.ndarray, *, scale: float = 1.0,
+                 found: Hexagon | None = None) -> Grasp | str:
+    """The socket of `runner` (scaled to `part`'s units; `scale` units per mm) over the hexagon
+    of `part`, which leaves along unit `d`, or why there is none.
+
+    The socket comes from where the part goes (approach ``-d``), its x walls on two opposite
+    flats, its mouth a fifth of the hexagon's height above the hexagon's lower end (or as far up
+    as its depth needs); the contacts are those flats' middles over the engaged height.
+    """
+    found = hexagon(part) if found is None else found
+    if found is None:
+        return f"no grasp: {part.name} has no hexagon"
+    a = found.axis if float(found.axis @ d) > 0 else -found.axis
+    if abs(float(found.axis @ d)) < np.cos(_HEX_ANGLE):
+        return f"no grasp: {part.name} leaves across its hexagon's axis, the {runner.name} cannot slide on"
+    opening = runner.fits(found.across_flats, _SOCKET_PLAY_SHARE * found.across_flats + _SOCKET_PLAY_MM * scale)
+    if opening is None:
+        return (f"no grasp: no socket of the {runner.name} takes {part.name}'s hexagon "
+                f"({found.across_flats / scale:.3g} mm across flats)")
+    lo, hi = sorted(float(x) * float(found.axis @ a) for x in found.span)
+    mouth = max(lo + _SOCKET_MOUTH * (hi - lo), hi - 0.9 * runner.depth)
+    base = found.centre - found.axis * float(found.centre @ found.axis)
+    tcp = base + a * mouth
+    middle = base + a * (0.5 * (mouth + hi))
+    z = -a
+    contacts = np.array([middle + found.flat * found.across_flats / 2.0, middle - found.flat * found.across_flats / 2.0])
+    return Grasp(runner.name, ToolKind.SOCKET, contacts, z, opening, _frame(_cross(z, found.flat), z, tcp), 1.0)
+
+
+def key_grasp(part: Part, key: HexKey, d: np.ndarray, *, scale: float = 1.0,
+              found: Hexagon | None = None) -> Grasp | str:
+    """The largest key of `key` (scaled to `part`'s units; `scale` units per mm) that fits the
+    hexagon drive of `part` (`found`, where known), which leaves along unit `d`, or why there
+    is none.
+
+    The key comes from where the part goes (approach ``-d``), its tip four fifths of the way
+    into the drive, its flats on two opposite flats of the drive; the contacts are those flats'
+    middles over the engaged depth.
+    """
+    found = hexagon(part, inner=True) if found is None else found
+    if found is None:
+        return f"no grasp: {part.name} has no hexagon drive"
+    if abs(float(found.axis @ d)) < np.cos(_HEX_ANGLE):
+        return f"no grasp: {part.name} leaves across its hexagon drive's axis, the {key.name} cannot go in"
+    a = found.axis if float(found.axis @ d) > 0 else -found.axis
+    size = key.fits(found.across_flats, _SOCKET_PLAY_SHARE * found.across_flats + _SOCKET_PLAY_MM * scale)
+    if size is None:
+        return (f"no grasp: no key of the {key.name} fits {part.name}'s hexagon drive "
+                f"({found.across_flats / scale:.3g} mm across flats)")
+    lo, hi = sorted(float(x) * float(found.axis @ a) for x in found.span)
+    tip = lo + _SOCKET_MOUTH * (hi - lo)
+    base = found.centre - found.axis * float(found.centre @ found.axis)
+    middle = base + a * (0.5 * (tip + hi))
+    z = -a
+    contacts = np.array([middle + found.flat * found.across_flats / 2.0, middle - found.flat * found.across_flats / 2.0])
+    return Grasp(key.name, ToolKind.HEX_KEY, contacts, z, size, _frame(_cross(z, found.flat), z, base + a * tip), 1.0)
 
 
 @dataclass(frozen=True)
@@ -381,7 +544,7 @@ def grasp_candidates(part: Part, cell: Cell, *, up=None, units: str = "mm") -> C
     mass_kg = volume * (mm_per_unit(units) * 1e-3) ** 3 * cell.density_kg_m3
     grasps, reasons = [], []
     for hand in cell.hands.values():
-        if hand.kind is ToolKind.SCREWDRIVER:
+        if hand.kind in (ToolKind.SCREWDRIVER, ToolKind.SOCKET, ToolKind.HEX_KEY):
             continue
         if mass_kg > hand.payload_kg:
             reasons.append(f"heavier ({mass_kg:.2g} kg) than the {hand.name}'s payload")
@@ -392,7 +555,8 @@ def grasp_candidates(part: Part, cell: Cell, *, up=None, units: str = "mm") -> C
         grasps += sorted(found, key=lambda g: -g.quality)[:_MAX_CANDIDATES]
         if reason:
             reasons.append(reason)
-    if not cell.hands or all(h.kind is ToolKind.SCREWDRIVER for h in cell.hands.values()):
+    if not cell.hands or all(h.kind in (ToolKind.SCREWDRIVER, ToolKind.SOCKET, ToolKind.HEX_KEY)
+                             for h in cell.hands.values()):
         reasons.append("the cell has no gripper or suction cup")
     return Candidates(tuple(sorted(grasps, key=lambda g: -g.quality)), tuple(reasons))
 
@@ -423,7 +587,19 @@ class Hold:
 
 def _piece(name: str) -> str:
     return "fingers" if name.startswith(("pad", "finger")) else "the cup" if name == "cup" else \
-        "the bit" if name == "bit" else "the body"
+        "the bit" if name == "bit" else "the socket" if name.startswith("socket") else \
+        "the key" if name == "key" else "the body"
+
+
+@dataclass(frozen=True)
+class _Prism:
+    """A convex hand piece that is not a box (a socket's corner), for the collision checks."""
+
+    name: str
+    points: np.ndarray
+
+    def corners(self, pose: np.ndarray | None = None) -> np.ndarray:
+        return self.points if pose is None else self.points @ pose[:3, :3].T + pose[:3, 3]
 
 
 class Holder:
@@ -451,6 +627,8 @@ class Holder:
         self._reach: dict[tuple, float] = {}
         self._statics: dict[tuple, tuple] = {}
         self._drivers: dict[tuple, Grasp | str] = {}
+        self._sockets: dict[tuple, Grasp | str] = {}
+        self._hexagons: dict[tuple[str, bool], Hexagon | None] = {}
         self._witness: dict[tuple, tuple] = {}
         self._removals: dict[tuple, list] = {}
         #: (8, 3) corners of the assembly's bounding box
@@ -498,7 +676,10 @@ class Holder:
         hand = self.hands[grasp.tool]
         if hand.kind is ToolKind.PARALLEL:
             return hand.boxes(hand.open_width(grasp.width)), hand.boxes(grasp.width)
-        boxes = hand.boxes()
+        if hand.kind is ToolKind.SOCKET:
+            pieces = hand.boxes(grasp.width) + tuple(_Prism(n, p) for n, p in hand.corner_prisms(grasp.width))
+            return pieces, pieces
+        boxes = hand.boxes(grasp.width) if hand.kind is ToolKind.HEX_KEY else hand.boxes()
         return boxes, boxes
 
     def _static(self, grasp: Grasp, part: str) -> list[tuple[np.ndarray, str, bool]]:
@@ -603,8 +784,9 @@ class Holder:
         state : iterable of str
             Parts in place (the moved ones among them are skipped).
         twist : bool
-            The step twists a fastener out along `direction`: the screwdriver's bit goes onto
-            its head along the axis, and holds it for the pull and put.
+            The step twists a fastener out along `direction`: a socket over its hexagon, a key
+            in its hexagon drive or else the screwdriver's bit on its head goes on along the
+            axis, and holds it for the pull and put.
 
         Returns
         -------
@@ -614,33 +796,81 @@ class Holder:
         d = np.asarray(direction, dtype=np.float64)
         d = d / np.linalg.norm(d)
         state = frozenset(state)
+        drives = [self._hexagon_grasp(parts[0], d, kind) for kind in (ToolKind.SOCKET, ToolKind.HEX_KEY)]
+        # Why a socket or key did not fit a hexagon, where the part has one.
+        unfit = [g.removeprefix("no grasp: ") for g in drives if isinstance(g, str) and "across flats)" in g]
+        drives = [g for g in drives if isinstance(g, Grasp)]
+        hits: list[tuple[str, str]] = []
         if twist:
+            # A hexagon takes the socket, a hexagon drive the key, any other drive the bit.
+            for grasp in drives:
+                hit, _ = self._blocked(grasp, parts, d, state)
+                if hit is None:
+                    return Hold(grasp)
+                hits.append(hit)
             driver = next((h for h in self.hands.values() if isinstance(h, Screwdriver)), None)
             if driver is None:
-                return Hold(None, "no grasp: the cell has no screwdriver for the twist")
-            key = (parts[0], tuple(np.round(d, 9)))
-            if key not in self._drivers:
-                self._drivers[key] = self._driver_grasp(parts[0], driver, d)
-            grasp = self._drivers[key]
-            if isinstance(grasp, str):
-                return Hold(None, grasp)
-            hit, _ = self._blocked(grasp, parts, d, state)
+                grasp = "no grasp: the cell has no screwdriver for the twist"
+            else:
+                key = (parts[0], tuple(np.round(d, 9)))
+                if key not in self._drivers:
+                    self._drivers[key] = self._driver_grasp(parts[0], driver, d)
+                grasp = self._drivers[key]
+            if isinstance(grasp, Grasp):
+                hit, _ = self._blocked(grasp, parts, d, state)
+                if hit is None:
+                    return Hold(grasp)
+                hits.insert(0, hit)
+            if hits:
+                return Hold(None, _reason(hits), tuple(sorted({h[1] for h in hits} - set(parts))))
+            return Hold(None, "; ".join([grasp] + unfit) if driver is not None else "no grasp: " + "; ".join(
+                unfit or ["the cell has no screwdriver for the twist"]))
+        found = self.candidates(parts[0])
+        itself: list[tuple[str, str]] = []
+        along = False
+        for grasp in _ranked(found.grasps, d):
+            if len(hits) >= _MAX_CHECKS or len(itself) >= _MAX_SELF_HITS:
+                break
+            hit, on_removal = self._blocked(grasp, parts, d, state)
             if hit is None:
                 return Hold(grasp)
-            return Hold(None, _reason([hit]), tuple(sorted({hit[1]} - set(parts))))
-        found = self.candidates(parts[0])
-        if not found.grasps:
-            return Hold(None, "no grasp: " + "; ".join(found.reasons))
-        ranked = _ranked(found.grasps, d)
-        hits: list[tuple[str, str]] = []
-        along = False
-        for grasp in ranked[:_MAX_CHECKS]:
+            if hit[1] in parts and not on_removal:
+                # The hand enters the part itself: no state clears it, so it spends no check
+                # (its verdict is kept, and the next removal skips it at no cost).
+                itself.append(hit)
+                continue
+            hits.append(hit)
+            along |= on_removal
+        hits = hits or itself
+        # Socket and key last: the gripper in hand needs no tool change.
+        for grasp in drives:
             hit, on_removal = self._blocked(grasp, parts, d, state)
             if hit is None:
                 return Hold(grasp)
             hits.append(hit)
             along |= on_removal
+        if not hits:
+            return Hold(None, "no grasp: " + ("; ".join(found.reasons + tuple(unfit)) or "no candidate was checked"))
         return Hold(None, _reason(hits), tuple(sorted({p for _, p in hits} - set(parts))), along)
+
+    def _hexagon_grasp(self, part: str, d: np.ndarray, kind: ToolKind) -> Grasp | str:
+        """The socket (`kind` SOCKET) or key (HEX_KEY) grasp of `part` leaving along `d`, once
+        per part, direction and kind; or why there is none."""
+        hand = next((h for h in self.hands.values() if h.kind is kind), None)
+        if hand is None:
+            return f"no grasp: the cell has no {kind}"
+        key = (part, tuple(np.round(d, 9)), kind)
+        if key not in self._sockets:
+            inner = kind is ToolKind.HEX_KEY
+            if (part, inner) not in self._hexagons:
+                self._hexagons[part, inner] = hexagon(self.assembly.part(part), inner=inner)
+            found = self._hexagons[part, inner]
+            if found is None:
+                self._sockets[key] = f"no grasp: {part} has no hexagon"
+            else:
+                make = key_grasp if inner else socket_grasp
+                self._sockets[key] = make(self.assembly.part(part), hand, d, scale=self.scale, found=found)
+        return self._sockets[key]
 
     def feasible(self, parts, direction, state, *, twist: bool = False) -> list[Grasp]:
         """Every grasp that holds `parts` through their removal along `direction` from `state`,
@@ -653,8 +883,9 @@ class Holder:
         if twist:
             first = self.hold(parts, d, state, twist=True).grasp
             return [] if first is None else [first]
-        return [g for g in _ranked(self.candidates(parts[0]).grasps, d)
-                if self._blocked(g, parts, d, state)[0] is None]
+        drives = [self._hexagon_grasp(parts[0], d, kind) for kind in (ToolKind.SOCKET, ToolKind.HEX_KEY)]
+        tried = _ranked(self.candidates(parts[0]).grasps, d) + [g for g in drives if isinstance(g, Grasp)]
+        return [g for g in tried if self._blocked(g, parts, d, state)[0] is None]
 
     def blocking(self, grasp: Grasp, parts, direction, obstacles) -> tuple[str, ...]:
         """The parts of `obstacles` the hand of `grasp` meets holding `parts` through their
