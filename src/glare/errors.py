@@ -23,6 +23,7 @@ __all__ = [
     "MissingDependencyError",
     "EditConflictError",
     "GenerationError",
+    "WorkerError",
 ]
 
 
@@ -96,3 +97,8 @@ class EditConflictError(GlareError):
 
 class GenerationError(GlareError):
     """The assembly generator could not make a design that passes its self-check."""
+
+
+class WorkerError(GlareError):
+    """A worker process of a parallel stage died (killed for memory, crashed in native code);
+    the message names the stage and says to retry with fewer workers."""

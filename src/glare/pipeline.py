@@ -186,6 +186,7 @@ def run(
     validate_partial: bool = True,
     validator: Callable | None = None,
     report: str | os.PathLike | None = None,
+    workers: int | None = None,
     progress: Callable[[int, int | None, str], None] | None = None,
 ) -> Result:
     """Load an assembly, take or compute its relations, plan, optimise, validate and report.
@@ -265,6 +266,10 @@ def run(
         :func:`glare.verify.validate` at its defaults.
     report : path or None
         Folder for the plan's pictures and ``index.html`` (:func:`glare.report.write_plan_report`).
+    workers : int or None
+        Processes for the stages that split (glare.plan's rounds, the up axes of ``"auto"``,
+        the validator's steps; :mod:`glare.parallel`): None for ``GLARE_WORKERS`` or every
+        core, 1 for serial. Every result is the same for any number.
     progress : callable or None
         ``progress(done, total, label)``: ``(0, None, stage)`` as each stage starts
         (``(0, parts, "planning")`` for planning), then glare.plan's ``(removed, parts,
@@ -285,6 +290,9 @@ def run(
         raise InputError("strict, groups, modules, interference and n_directions are options of glare.plan; "
                          "another planner gets only the seed")
     grasps = grasps and planner is None
+    from .parallel import resolve_workers
+
+    workers = resolve_workers(workers)
     report_progress = progress or _quiet
     timings: dict[str, float] = {}
 
@@ -330,7 +338,7 @@ def run(
 
             out = planner_fn(assembly, model, tolerances=tolerances, interference=interference, seed=seed,
                              n_directions=n_directions, fallback=not strict, groups=groups, up=lift, world=world,
-                             holder=holder, progress=on_removal if progress else None)
+                             holder=holder, workers=workers, progress=on_removal if progress else None)
         else:
             out = planner(assembly, model, seed=seed)
         timings["plan_s"] = timings.get("plan_s", 0.0) + time.perf_counter() - t0
@@ -345,7 +353,7 @@ def run(
         t0, planning_s = time.perf_counter(), timings["plan_s"]
         planned, up, up_choice = _choose_up(planned, plan_along, assembly, model, fixture=fixture,
                                             tolerances=tolerances, interference=interference, world=world,
-                                            report_progress=report_progress)
+                                            workers=workers, report_progress=report_progress)
         # A second plan along the chosen axis counts in plan_s, not twice.
         timings["up_s"] = time.perf_counter() - t0 - (timings["plan_s"] - planning_s)
 
@@ -419,12 +427,13 @@ def run(
 
     validation = None
     if validate and (validate_partial or final.success):
+        custom = validator
         if validator is None:
             from .verify import validate as validator
 
         report_progress(0, None, "validating")
         t0 = time.perf_counter()
-        validation = validator(assembly, final)
+        validation = validator(assembly, final, workers=workers) if custom is None else custom(assembly, final)
         timings["validate_s"] = time.perf_counter() - t0
 
     index = None
@@ -452,7 +461,8 @@ def _feasible_grasps(holder) -> GraspSource:
     return source
 
 
-def _choose_up(planned, plan_along, assembly, model, *, fixture, tolerances, interference, world, report_progress):
+def _choose_up(planned, plan_along, assembly, model, *, fixture, tolerances, interference, world, workers,
+               report_progress):
     """``(plan, up, UpChoice)`` for ``up="auto"``: `planned` (made with +z up) checked under
     each candidate up axis (:mod:`glare.planning.orientation`); when another axis wins, the
     assembly is planned again along it and kept only if that plan removes as many parts and
@@ -465,7 +475,8 @@ def _choose_up(planned, plan_along, assembly, model, *, fixture, tolerances, int
     report_progress(0, None, "choosing the up axis")
     relations = model if model is not None else RelationalModel()
     options = dict(fixture=fixture, tolerances=tolerances, interference=interference, world=world)
-    trials = rank_ups(planned, assembly, relations, up_candidates(assembly, tolerances=tolerances), **options)
+    trials = rank_ups(planned, assembly, relations, up_candidates(assembly, tolerances=tolerances), workers=workers,
+                      **options)
     best = trials[0]
     plus_z = next(t for t in trials if t.label == "+z")
     if best is plus_z:

@@ -7,6 +7,7 @@ options and prints the result.
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -312,6 +313,7 @@ def _add_plan(sub) -> None:
                         "put-down table)")
     p.add_argument("--report", type=Path, metavar="DIR",
                    help="also write pictures and index.html of the plan into DIR")
+    _workers_argument(p)
     p.add_argument("--json", action="store_true",
                    help="print the plan's summary as JSON on stdout (steps, parts left, up axis, warnings) instead "
                         "of the table; the plan file is written as always")
@@ -347,6 +349,21 @@ def task_lines(task) -> list[str]:
     return lines
 
 
+def _workers(text: str) -> int:
+    from ..parallel import resolve_workers
+
+    try:
+        return resolve_workers(int(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+
+
+def _workers_argument(p) -> None:
+    p.add_argument("--workers", type=_workers, default=None, metavar="N",
+                   help="processes to use (default: GLARE_WORKERS, else every core; 1 runs serially); the "
+                        "result is the same for any number")
+
+
 def _cmd_plan(args) -> int:
     from ..io.plan_json import write_plan
     from ..pipeline import run
@@ -368,7 +385,7 @@ def _cmd_plan(args) -> int:
                      n_directions=args.directions, optimize=args.optimize, robot=robot, method=args.method,
                      grasps=not args.no_grasps, cell=layout,
                      task_order="disassembly" if args.disassembly else "assembly",
-                     validate=False, report=args.report, progress=progress)
+                     validate=False, report=args.report, workers=args.workers, progress=progress)
     plan = result.final
     output = args.output or Path(f"{result.assembly.name}.plan.json")
     write_plan(plan, output)
@@ -427,6 +444,7 @@ def _add_validate(sub) -> None:
     p.add_argument("--rays", choices=["unjudged", "all", "none"], default="unjudged",
                    help="where the ray sweep runs: it judges pairs with an open mesh (default), can also "
                         "cross-check every judged pair, or run nowhere")
+    _workers_argument(p)
     p.set_defaults(func=_cmd_validate)
 
 
@@ -440,7 +458,8 @@ def _cmd_validate(args) -> int:
         raise InputError(f"--interference must be >= 0, got {args.interference}")
     assembly = load_assembly(args.assembly)
     plan = read_plan(args.plan, assembly)
-    report = validate(assembly, plan, interference=args.interference, strict=args.strict, rays=args.rays)
+    report = validate(assembly, plan, interference=args.interference, strict=args.strict, rays=args.rays,
+                      workers=args.workers)
     for line in report.summary_lines():
         style = "red" if line.startswith("invalid") else "yellow" if line.startswith("unjudged") else None
         console.print(line, style=style, highlight=False, markup=False)

@@ -29,6 +29,7 @@ import trimesh
 from ..model.assembly import Assembly
 from ..model.plan import Plan, direction_label
 from ..model.relation import RelationalModel
+from ..parallel import WorkerPool, resolve_workers
 from ..tolerances import TOLERANCES, Tolerances
 from .stability import StabilityChecker, stable_order
 
@@ -113,8 +114,26 @@ def fixture_base_area(assembly: Assembly, part: str, up, *, tolerances: Toleranc
     return float(shapely.MultiPoint(flat).convex_hull.area)
 
 
+class _Trials:
+    """The stability check of one plan under one up axis after another (a worker's task)."""
+
+    def __init__(self, plan, assembly, relations, fixture, tolerances, interference, world) -> None:
+        self.plan, self.assembly, self.relations, self.fixture = plan, assembly, relations, fixture
+        self.tolerances, self.interference, self.world = tolerances, interference, world
+
+    def trial(self, label: str, up) -> UpTrial:
+        checker = StabilityChecker(self.assembly, self.relations, up=up, interfering=self.plan.interfering,
+                                   tolerances=self.tolerances, interference=self.interference, world=self.world)
+        ordered = stable_order(self.plan, checker, self.fixture)
+        holds = sum(bool(s.hold) for s in ordered.steps)
+        area = 0.0 if ordered.fixture is None else fixture_base_area(self.assembly, ordered.fixture, up,
+                                                                      tolerances=self.tolerances)
+        return UpTrial(label, tuple(float(x) for x in checker.up), ordered.fixture, holds, area)
+
+
 def rank_ups(plan: Plan, assembly: Assembly, relations: RelationalModel, candidates, *, fixture: str | None = None,
-             tolerances: Tolerances = TOLERANCES, interference: float = 0.0, world=None) -> list[UpTrial]:
+             tolerances: Tolerances = TOLERANCES, interference: float = 0.0, world=None,
+             workers: int | None = 1) -> list[UpTrial]:
     """Each of `candidates` (``[(label, up (3,))]``) tried on `plan`'s assembly order, best first.
 
     Parameters
@@ -129,21 +148,23 @@ def rank_ups(plan: Plan, assembly: Assembly, relations: RelationalModel, candida
         The part the cell clamps; None lets each up axis find its own (:func:`.stability.default_fixture`).
     tolerances, interference, world
         As :class:`.stability.StabilityChecker`'s.
+    workers : int or None
+        Processes that check the axes at once (:mod:`glare.parallel`; None for
+        ``GLARE_WORKERS`` or every core); the ranking is the same for any number.
 
     Returns
     -------
     list of UpTrial
         Fewest holds first, then the largest fixture base.
     """
-    trials = []
-    for label, up in candidates:
-        checker = StabilityChecker(assembly, relations, up=up, interfering=plan.interfering, tolerances=tolerances,
-                                   interference=interference, world=world)
-        ordered = stable_order(plan, checker, fixture)
-        holds = sum(bool(s.hold) for s in ordered.steps)
-        area = 0.0 if ordered.fixture is None else fixture_base_area(assembly, ordered.fixture, up,
-                                                                      tolerances=tolerances)
-        trials.append(UpTrial(label, tuple(float(x) for x in checker.up), ordered.fixture, holds, area))
+    work = _Trials(plan, assembly, relations, fixture, tolerances, interference, world)
+    candidates = [(label, np.asarray(up, dtype=np.float64)) for label, up in candidates]
+    workers = min(resolve_workers(workers), len(candidates))
+    if workers > 1:
+        with WorkerPool(work, workers, stage="choosing the up axis") as pool:
+            trials = pool.map("trial", candidates)
+    else:
+        trials = [work.trial(label, up) for label, up in candidates]
     order = sorted(range(len(trials)), key=lambda i: (trials[i].holds, -round(trials[i].base_area, 6), i))
     return [trials[i] for i in order]
 

@@ -58,6 +58,7 @@ from ..geometry.sweep import CollisionWorld
 from ..model.assembly import Assembly
 from ..model.plan import Plan, Step, Timings, Unremoved, direction_label
 from ..model.relation import Relation, RelationalModel, RelationType
+from ..parallel import resolve_workers
 from ..tolerances import TOLERANCES, Tolerances
 from .groups import blocking_groups, fastened_modules, free_group_direction, group_directions, group_step
 from .primitives import removal_primitives
@@ -149,7 +150,9 @@ def _supports(relations: list[Relation], up: np.ndarray | None) -> set[str]:
 
 class _Planner:
     def __init__(self, assembly, relations, *, tolerances, interference, n_directions, n_samples, seed, up,
-                 max_candidates, progress, fallback=True, groups=False, world=None, cell=None, holder=None):
+                 max_candidates, progress, fallback=True, groups=False, world=None, cell=None, holder=None,
+                 workers=1):
+        self.workers = workers
         self.fallback = fallback
         self.groups = groups
         self.notes: list[str] = []
@@ -176,12 +179,76 @@ class _Planner:
 
             self.holder = Holder(assembly, cell, self.world, up=up)
         self.times["grasps_s"] = 0.0
+        self._scenes: tuple[frozenset, RayScene] | None = None
+        self._rels: tuple[frozenset, list[Relation]] | None = None
+
+    def scene(self, state: set[str]) -> RayScene:
+        """The ray scene of the parts in `state` (the last one is kept: a round asks for the
+        same state many times, and a worker builds its own only when the state changed)."""
+        key = frozenset(state)
+        if self._scenes is None or self._scenes[0] != key:
+            t0 = time.perf_counter()
+            self._scenes = key, RayScene(self.assembly, state)
+            self.times["raycast_s"] += time.perf_counter() - t0
+        return self._scenes[1]
+
+    def in_place(self, state: set[str]) -> list[Relation]:
+        """The relations between parts of `state`, in the model's order."""
+        key = frozenset(state)
+        if self._rels is None or self._rels[0] != key:
+            self._rels = key, [r for r in self.relations if r.parts[0] in state and r.parts[1] in state]
+        return self._rels[1]
+
+    # -- one round's tries, in parallel -----------------------------------------------------
+    def attempts(self, tier, mode: str, state: set[str], rels: list[Relation], pool) -> list[_Try]:
+        """``[attempt(part, mode, ...) for _, part in tier]``; with a `pool`, the tries the cache
+        does not answer run in its workers. Every try reads only the round's state (and the
+        part's relations-mode try, which an earlier tier or round made), so the outcomes are
+        those of the serial loop, in its order."""
+        parts = [part for _, part in tier]
+        todo = [p for p in parts if not self._cached(p, mode, state)]
+        done: dict[str, _Try] = {}
+        if pool is not None and len(todo) > 1:
+            removed = tuple(n for n in self.assembly.names if n not in state)
+            tasks = [(p, mode, removed, self.cache.get((p, "relations")) if mode == "sphere" else None) for p in todo]
+            for part, (outcome, times) in zip(todo, pool.map("remote_attempt", tasks)):
+                self.cache[(part, mode)] = done[part] = outcome
+                for key, value in times.items():
+                    self.times[key] += value
+        return [done[p] if p in done else self.attempt(p, mode, state, rels) for p in parts]
+
+    def remote_attempt(self, part: str, mode: str, removed: tuple, prior: _Try | None):
+        """A worker's :meth:`attempt` of `part` in the state without `removed`, given the
+        parent's relations-mode try `prior` of the part (sphere mode): ``(outcome, the seconds
+        it added to each timing)``. The worker's own cache may be older than the parent's, so
+        the try starts from the parent's."""
+        state = set(self.assembly.names) - set(removed)
+        self.cache.pop((part, mode), None)
+        if mode == "sphere":
+            self.cache.pop((part, "relations"), None)
+            if prior is not None:
+                self.cache[(part, "relations")] = prior
+        before = dict(self.times)
+        outcome = self.attempt(part, mode, state, self.in_place(state))
+        return outcome, {key: value - before[key] for key, value in self.times.items()}
+
+    def remote_step(self, job: tuple, gone: tuple) -> tuple[Step, dict]:
+        """A worker's :meth:`step` of ``job = (index, part, level, subgraph, outcome, tried)``
+        after the parts `gone`: ``(step, the seconds it added to each timing)``."""
+        index, part, level, sg, outcome, tried = job
+        state = set(self.assembly.names) - set(gone)
+        before = dict(self.times)
+        made = self.step(index, part, level, sg, outcome, self.in_place(state), tried, list(gone))
+        return made, {key: value - before[key] for key, value in self.times.items()}
+
+    def _cached(self, part: str, mode: str, state: set[str]) -> bool:
+        cached = self.cache.get((part, mode))
+        return cached is not None and cached.direction is None and cached.depends <= state
 
     # -- one try (algorithm 3) ------------------------------------------------------------
-    def attempt(self, part: str, mode: str, state: set[str], rels: list[Relation], scene: RayScene) -> _Try:
-        cached = self.cache.get((part, mode))
-        if cached is not None and cached.direction is None and cached.depends <= state:
-            return cached
+    def attempt(self, part: str, mode: str, state: set[str], rels: list[Relation]) -> _Try:
+        if self._cached(part, mode, state):
+            return self.cache[(part, mode)]
         t0 = time.perf_counter()
         own = [r for r in rels if part in r.parts]
         extra = self.own_directions[part]
@@ -196,7 +263,7 @@ class _Planner:
             return result
         t0 = time.perf_counter()
         points, normals = self.samples[part]
-        vis = cast_escape_rays(scene, part, points, normals, search.directions, offset=self.world.contact)
+        vis = cast_escape_rays(self.scene(state), part, points, normals, search.directions, offset=self.world.contact)
         self.times["raycast_s"] += time.perf_counter() - t0
         t0 = time.perf_counter()
         # The whole-sphere fallback runs only when a round is stuck, so it may try more.
@@ -285,6 +352,20 @@ class _Planner:
 
     # -- algorithm 2 ------------------------------------------------------------------------
     def run(self) -> Plan:
+        pool = None
+        if self.workers > 1:
+            from ..parallel import WorkerPool
+
+            # Forked now, after the collision world, the samples and the grasp checker were
+            # built: every worker has them without pickling.
+            pool = WorkerPool(self, self.workers, stage="planning")
+        try:
+            return self._run(pool)
+        finally:
+            if pool is not None:
+                pool.close()
+
+    def _run(self, pool) -> Plan:
         names = list(self.assembly.names)
         state = set(names)
         steps: list[Step] = []
@@ -292,13 +373,10 @@ class _Planner:
         subgraph_ids: dict[frozenset, int] = {}
         total = len(names)
         while state:
-            scene_t0 = time.perf_counter()
-            scene = RayScene(self.assembly, state)
-            self.times["raycast_s"] += time.perf_counter() - scene_t0
             # Symbolic: the graph of the parts in place, its subgraphs, every part's sdof and
             # the order to try them in.
             symbolic_t0 = time.perf_counter()
-            rels = [r for r in self.relations if r.parts[0] in state and r.parts[1] in state]
+            rels = self.in_place(state)
             queue = _components(sorted(state), [r.parts for r in rels])
             for comp in queue:
                 subgraph_ids.setdefault(frozenset(comp), len(subgraph_ids))
@@ -327,8 +405,7 @@ class _Planner:
                         if removed:
                             break
                     log.debug("level %d: the relations let no part out; trying every direction", level)
-                for sg, part in tier:
-                    outcome = self.attempt(part, mode, state, rels, scene)
+                for (sg, part), outcome in zip(tier, self.attempts(tier, mode, state, rels, pool)):
                     before = list(self.cache[(part, "relations")].tried) if mode == "sphere" else []
                     if outcome.direction is not None:
                         removed.append((part, sg, outcome, before + outcome.tried))
@@ -350,10 +427,21 @@ class _Planner:
                 level += 1
                 continue
             gone = [n for n in names if n not in state]
-            for part, sg, outcome, tried in removed:
-                steps.append(self.step(len(steps), part, level, sg, outcome, rels, tried, gone))
+            jobs = [(len(steps) + k, part, level, sg, outcome, tried) for k, (part, sg, outcome, tried)
+                    in enumerate(removed)]
+            if pool is not None and len(jobs) > 1:
+                # Each step checks its part against the parts removed before this round only.
+                made = pool.map("remote_step", [(job, tuple(gone)) for job in jobs])
+                for step, times in made:
+                    for key, value in times.items():
+                        self.times[key] += value
+                made = [step for step, _ in made]
+            else:
+                made = [self.step(*job[:5], rels, job[5], gone) for job in jobs]
+            for step in made:
+                steps.append(step)
                 if self.progress is not None:
-                    self.progress(len(steps), total, part)
+                    self.progress(len(steps), total, step.part)
             for part, *_ in removed:
                 state.discard(part)
                 for mode in ("relations", "sphere"):
@@ -414,7 +502,7 @@ class _Planner:
         if group != everything:
             subplan = plan_apart(self.assembly, self.relations, group, tolerances=self.tolerances,
                                  interference=self.world.interference, n_directions=self.n_directions, up=self.up,
-                                 max_candidates=self.max_candidates, fallback=self.fallback)
+                                 max_candidates=self.max_candidates, fallback=self.fallback, workers=1)
         reason = f"no single part could leave and {why[group]}"
         if subplan is None:
             self.notes.append(f"inseparable by translation: {', '.join(group)} leave as one unit ({reason})")
@@ -492,6 +580,7 @@ def plan(
     world: CollisionWorld | None = None,
     cell=None,
     holder=None,
+    workers: int | None = None,
     progress=None,
 ) -> Plan:
     """Plan the disassembly of `assembly` by translations (paper algorithms 1–3).
@@ -544,6 +633,9 @@ def plan(
     holder : glare.cell.grasps.Holder or None
         The grasp checker of `assembly` over `world` in a cell, when a caller shares it with
         later stages (:func:`glare.run` does); it takes the place of `cell`.
+    workers : int or None
+        Processes that try the parts of one round (:mod:`glare.parallel`): None for
+        ``GLARE_WORKERS`` or every core, 1 for serial. The plan is the same for any number.
     progress : callable or None
         Called as ``progress(removed, total, part)`` after each removal.
 
@@ -580,7 +672,8 @@ def plan(
     planner = _Planner(assembly, relations, tolerances=tolerances, interference=interference,
                        n_directions=int(n_directions), n_samples=int(n_samples), seed=seed, up=up,
                        max_candidates=int(max_candidates), progress=progress, fallback=bool(fallback),
-                       groups=bool(groups), world=world, cell=cell, holder=holder)
+                       groups=bool(groups), world=world, cell=cell, holder=holder,
+                       workers=resolve_workers(workers))
     result = planner.run()
     if planner.holder is not None:
         from ..cell.grasps import plan_grasps

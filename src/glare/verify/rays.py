@@ -25,6 +25,7 @@ missed. Written for the verifier alone, with trimesh's embree ray queries.
 
 from __future__ import annotations
 
+import zlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -139,7 +140,7 @@ class RaySweep:
         self._inset = inset
         self.contact = contact
         self.n_samples = n_samples
-        self._rng = np.random.default_rng(seed)
+        self.seed = int(seed)
         self._targets: dict[str, _Target] = {}
         self.pairs = 0
         self.rays = 0
@@ -149,8 +150,13 @@ class RaySweep:
         if name not in self._targets:
             vertices, triangles, diagonal, closed = self._meshes(name)
             self._targets[name] = _Target(vertices, triangles, closed, self.n_samples,
-                                          max(self._inset(diagonal), self.contact), int(self._rng.integers(2**31)))
+                                          max(self._inset(diagonal), self.contact), self._seed(name))
         return self._targets[name]
+
+    def _seed(self, name: str) -> int:
+        """The samples' seed of part `name`: of its name, not of the order the parts are met,
+        so a step is judged alike whichever steps were judged before (in any process)."""
+        return int(np.random.default_rng([self.seed, zlib.crc32(name.encode())]).integers(2**31))
 
     def _entering(self, origins: np.ndarray, target: _Target, d: np.ndarray, travel: float, needed: int) -> RayHits:
         """Which of `origins` moved along `d` by up to `travel` enter `target`; on an open

@@ -14,6 +14,7 @@ import numpy as np
 from ..errors import InputError, PlanFileError
 from ..model.assembly import Assembly
 from ..model.plan import Plan
+from ..parallel import resolve_workers
 from ..tolerances import TOLERANCES, Tolerances, mm_per_unit
 from .boolean import BooleanSweep
 from .grasps import GraspReplay
@@ -49,6 +50,7 @@ def validate(
     rays: RayCheck | str = RayCheck.UNJUDGED,
     n_samples: int = 4000,
     seed: int = 0,
+    workers: int | None = 1,
 ) -> ValidationReport:
     """Replay `plan` on `assembly`; judge each removal by the overlap volumes along its travel.
 
@@ -78,6 +80,10 @@ def validate(
         Surface samples per part for the ray sweep.
     seed : int
         Seeds those samples.
+    workers : int or None
+        Processes that judge the steps (:mod:`glare.parallel`; None for ``GLARE_WORKERS`` or
+        every core). Each step is judged against the parts in place before it, whatever was
+        judged before, so the report is the same for any number.
 
     Returns
     -------
@@ -100,31 +106,36 @@ def validate(
                 raise PlanFileError(f"the plan removes {name!r}, which the assembly {assembly.name!r} does not have")
     replay = _Replay(assembly, tolerances, interference, rays, n_samples, seed)
     grasps = GraspReplay(replay, plan)
-    failures: list[StepFailure] = []
+    # The replay's order first (what is in place at each step), then the judging of the
+    # steps, which depends on nothing else and so may run in any order and any process.
+    items: list = []
+    jobs: list[tuple[int, tuple[str, ...]]] = []
     remaining = list(assembly.names)
     seen: set[str] = set()
-    checked = 0
-    for step in plan.steps:
+    for k, step in enumerate(plan.steps):
         twice = [name for name in step.parts if name in seen]
         if twice:
-            failures.append(StepFailure(step.index, ", ".join(twice), "duplicate"))
+            items.append([StepFailure(step.index, ", ".join(twice), "duplicate")])
             continue
         seen.update(step.parts)
         d = np.asarray(step.direction, dtype=np.float64)
         if np.isfinite(d).all() and abs(np.linalg.norm(d) - 1.0) <= 1e-6:
-            checked += 1
-            # A group moves as one rigid unit: its parts are swept against the rest only.
-            failures += replay.step(step.index, step.parts, d, step.distance, remaining)
-            failures += grasps.step(step, remaining)
+            items.append(len(jobs))
+            jobs.append((k, tuple(remaining)))
         else:
-            failures.append(StepFailure(step.index, step.part, "direction", detail=f"not a unit vector: {tuple(d)}"))
+            items.append([StepFailure(step.index, step.part, "direction", detail=f"not a unit vector: {tuple(d)}")])
         for name in step.parts:
             remaining.remove(name)
         if step.subplan is not None:
             subplan = step.subplan if step.subplan.hands else replace(step.subplan, hands=plan.hands)
             inner = validate(assembly.subset(list(step.parts)), subplan, tolerances=tolerances,
                              interference=interference, strict=strict, rays=rays, n_samples=n_samples, seed=seed)
-            failures += [replace(f, detail=f"in the subplan of step {step.index}: {f.detail}") for f in inner.failures]
+            items.append([replace(f, detail=f"in the subplan of step {step.index}: {f.detail}") for f in inner.failures])
+    judged = _Steps(plan, replay, grasps).judge_all(jobs, resolve_workers(workers))
+    failures: list[StepFailure] = []
+    for item in items:
+        failures += judged[item] if isinstance(item, int) else item
+    checked = len(jobs)
     if plan.success and remaining:
         failures.append(StepFailure(-1, ", ".join(remaining), "success", (), "the plan claims success but leaves them"))
     if strict:
@@ -135,6 +146,49 @@ def validate(
         checks["grasps"] = {"checked": grasps.checked}
     return ValidationReport(valid=not failures, failures=failures, checked=checked, unjudged=replay.unjudged,
                             checks=checks, strict=strict)
+
+
+class _Steps:
+    """The judging of a plan's steps, each against the parts in place before it."""
+
+    def __init__(self, plan: Plan, replay: _Replay, grasps: GraspReplay) -> None:
+        self.plan, self.replay, self.grasps = plan, replay, grasps
+
+    def judge(self, k: int, remaining: tuple[str, ...]) -> list[StepFailure]:
+        """The failures of step `k` of the plan (the part sweep, then the grasp)."""
+        step = self.plan.steps[k]
+        d = np.asarray(step.direction, dtype=np.float64)
+        # A group moves as one rigid unit: its parts are swept against the rest only.
+        return (self.replay.step(step.index, step.parts, d, step.distance, list(remaining))
+                + self.grasps.step(step, list(remaining)))
+
+    def judge_all(self, jobs: list[tuple[int, tuple[str, ...]]], workers: int) -> list[list[StepFailure]]:
+        """The failures of each job ``(k, remaining)``, in job order."""
+        if workers <= 1 or len(jobs) < 2 * workers:
+            return [self.judge(k, remaining) for k, remaining in jobs]
+        from ..parallel import WorkerPool
+
+        # Runs of consecutive steps, a few per worker: early steps have more parts in place
+        # and cost more, so small runs keep both busy to the end.
+        size = max(1, -(-len(jobs) // (4 * workers)))
+        chunks = [jobs[i:i + size] for i in range(0, len(jobs), size)]
+        out: list[list[StepFailure]] = []
+        with WorkerPool(self, workers, stage="validation") as pool:
+            for found, found_by in pool.map("judge_chunk", [(c,) for c in chunks]):
+                out += found
+                self.replay.absorb(found_by)
+                self.grasps.checked += found_by["grasps_checked"]
+        return out
+
+    def judge_chunk(self, jobs) -> tuple[list[list[StepFailure]], dict]:
+        """A worker's :meth:`judge` of each of `jobs`, and what its replay found on the way
+        (:meth:`_Replay.absorb` adds it to the parent's)."""
+        before = self.replay.mark()
+        checked = self.grasps.checked
+        found = [self.judge(k, remaining) for k, remaining in jobs]
+        found_by = self.replay.since(before)
+        found_by["grasps_checked"] = self.grasps.checked - checked
+        return found, found_by
 
 
 class _Replay:
@@ -152,6 +206,8 @@ class _Replay:
         self.ray_sweep = None if rays is RayCheck.NONE else RaySweep(self._surface, self.booleans.depth_of,
                                                                      self.contact, n_samples, seed)
         self.solids: dict[str, Solid] = {}
+        #: each part's solid's repair note, in the order the parts were first judged
+        self.repaired: dict[str, str] = {}
         self.unjudged: list[Unjudged] = []
         self.notes: list[str] = []
         self.disagreements: list[str] = []
@@ -160,7 +216,46 @@ class _Replay:
     def solid(self, name: str) -> Solid:
         if name not in self.solids:
             self.solids[name] = solid(self.assembly.part(name))
+        if name not in self.repaired:
+            self.repaired[name] = self.solids[name].repaired
         return self.solids[name]
+
+    def _counters(self) -> dict:
+        out = dict(self.stats, positions=self.booleans.positions, prisms=self.booleans.prisms)
+        if self.ray_sweep is not None:
+            out.update(ray_pairs=self.ray_sweep.pairs, ray_rays=self.ray_sweep.rays,
+                       ray_winding=self.ray_sweep.winding_queries)
+        return out
+
+    def mark(self) -> tuple:
+        """Where the findings stand now, for :meth:`since` (a worker's start of a task)."""
+        self.repaired = {}
+        return len(self.unjudged), len(self.notes), len(self.disagreements), self._counters()
+
+    def since(self, mark: tuple) -> dict:
+        """What was found since `mark`: the lists' new entries and the counters' increments."""
+        unjudged, notes, disagreements, counters = mark
+        now = self._counters()
+        return {"unjudged": self.unjudged[unjudged:], "notes": self.notes[notes:],
+                "disagreements": self.disagreements[disagreements:], "repaired": dict(self.repaired),
+                "counters": {key: now[key] - counters[key] for key in now}}
+
+    def absorb(self, found: dict) -> None:
+        """Add a worker's findings (:meth:`since`), in the order of the steps it judged."""
+        self.unjudged += found["unjudged"]
+        self.notes += found["notes"]
+        self.disagreements += found["disagreements"]
+        for name, note in found["repaired"].items():
+            self.repaired.setdefault(name, note)
+        counters = found["counters"]
+        for key in self.stats:
+            self.stats[key] += counters[key]
+        self.booleans.positions += counters["positions"]
+        self.booleans.prisms += counters["prisms"]
+        if self.ray_sweep is not None:
+            self.ray_sweep.pairs += counters["ray_pairs"]
+            self.ray_sweep.rays += counters["ray_rays"]
+            self.ray_sweep.winding_queries += counters["ray_winding"]
 
     def _surface(self, name: str):
         """The surface the rays meet: the solid's, so shells flipped for booleans face out."""
@@ -255,7 +350,7 @@ class _Replay:
 
     def checks(self) -> dict:
         """What each check did and found, for :attr:`ValidationReport.checks`."""
-        notes = self.notes + [f"{s.name}: {s.repaired}" for s in self.solids.values() if s.repaired]
+        notes = self.notes + [f"{name}: {note}" for name, note in self.repaired.items() if note]
         stats = self.stats
         boolean = {"pairs": stats["pairs"], "positions": self.booleans.positions, "prisms": self.booleans.prisms,
                    "collisions": stats["collisions"], "deep": stats["deep"], "unjudged": len(self.unjudged),

@@ -1,0 +1,144 @@
+"""--workers: the plan and the validator's verdicts are the same for one process and for two.
+
+The parallel stages (the planner's tries of one round, the up axes of ``--up auto``, the
+validator's steps) run in forked workers; these tests check that the workers really ran and
+that nothing of the result (timings aside) depends on it, on a generated assembly of a few
+dozen parts and on a built-in example.
+"""
+
+import os
+import subprocess
+import sys
+
+from dataclasses import replace
+
+import pytest
+
+import glare
+from glare import parallel
+from glare.errors import InputError, WorkerError
+from glare.generate import generate_assembly
+from glare.io.plan_json import plan_to_dict
+from glare.parallel import WorkerPool, resolve_workers
+from glare.pipeline import run
+from glare.verify import validate
+
+
+@pytest.fixture
+def pool_calls(monkeypatch):
+    """Stages that handed work to a pool: ``[(stage, tasks)]``."""
+    calls = []
+    real = WorkerPool.map
+
+    def counted(self, method, tasks):
+        tasks = list(tasks)
+        calls.append((self.stage, len(tasks)))
+        return real(self, method, tasks)
+
+    monkeypatch.setattr(WorkerPool, "map", counted)
+    return calls
+
+
+def _without_timings(plan) -> dict:
+    data = plan_to_dict(plan)
+    data.pop("timings")
+    return data
+
+
+def _report(report) -> dict:
+    checks = dict(report.checks)
+    checks["boolean"] = {k: v for k, v in checks["boolean"].items() if k != "seconds"}
+    checks["rays"] = {k: v for k, v in checks["rays"].items() if k != "seconds"}
+    return {"valid": report.valid, "failures": report.failures, "checked": report.checked,
+            "unjudged": report.unjudged, "checks": checks}
+
+
+@pytest.fixture(scope="module")
+def bolted():
+    gen = generate_assembly("bolted", 3, parts_min=20, parts_max=24)
+    return gen.assembly(), gen.relations
+
+
+def test_generated_plan_and_verdicts_equal_for_one_and_two_workers(bolted, pool_calls):
+    assembly, relations = bolted
+    assert len(assembly.parts) >= 20
+    serial = run(assembly, relations=relations, groups=True, workers=1)
+    assert pool_calls == []
+    two = run(assembly, relations=relations, groups=True, workers=2)
+    stages = {stage for stage, _ in pool_calls}
+    assert {"planning", "validation"} <= stages, pool_calls
+    assert serial.final.success and serial.valid
+    assert _without_timings(two.plan) == _without_timings(serial.plan)
+    assert _without_timings(two.final) == _without_timings(serial.final)
+    assert _report(two.validation) == _report(serial.validation)
+
+
+def test_a_wrong_plan_gets_the_same_failures_from_two_workers(bolted):
+    assembly, relations = bolted
+    plan = glare.plan(assembly, relations, workers=1)
+    # Backwards: the parts leave through the ones that were in their way.
+    wrong = replace(plan, steps=tuple(replace(s, index=i) for i, s in enumerate(reversed(plan.steps))))
+    serial, two = validate(assembly, wrong, workers=1), validate(assembly, wrong, workers=2)
+    assert not serial.valid and len(serial.failures) > 3
+    assert _report(two) == _report(serial)
+
+
+def test_example_plan_equal_for_one_and_two_workers(pool_calls):
+    serial = run("example:bolted_plate", up="auto", workers=1)
+    two = run("example:bolted_plate", up="auto", workers=2)
+    assert any(stage == "choosing the up axis" for stage, _ in pool_calls)
+    assert two.up_choice == serial.up_choice
+    assert _without_timings(two.final) == _without_timings(serial.final)
+    assert _report(two.validation) == _report(serial.validation)
+
+
+def test_workers_default_and_environment(monkeypatch):
+    monkeypatch.delenv("GLARE_WORKERS", raising=False)
+    assert resolve_workers(None) == len(os.sched_getaffinity(0))
+    monkeypatch.setenv("GLARE_WORKERS", "1")
+    assert resolve_workers(None) == 1
+    assert resolve_workers(3) == 3
+    for bad in ("0", "two", "-1"):
+        monkeypatch.setenv("GLARE_WORKERS", bad)
+        with pytest.raises(InputError, match="GLARE_WORKERS"):
+            resolve_workers(None)
+    for bad in (0, -2, 1.5, True):
+        with pytest.raises(InputError, match="whole number"):
+            resolve_workers(bad)
+
+
+class _Target:
+    def boom(self, x):
+        if x == 2:
+            raise InputError(f"bad task {x}")
+        return x * 10
+
+    def die(self, x):
+        if x == 1:
+            os._exit(7)
+        return x
+
+    def nested(self):
+        return resolve_workers(None)
+
+
+def test_pool_keeps_order_and_surfaces_errors():
+    with WorkerPool(_Target(), 2, stage="testing") as pool:
+        assert pool.map("boom", [(i,) for i in (1, 3, 4, 0)]) == [10, 30, 40, 0]
+        assert pool.map("nested", [()]) == [1]  # no pool inside a worker
+        with pytest.raises(InputError, match="bad task 2"):
+            pool.map("boom", [(i,) for i in range(4)])
+    with WorkerPool(_Target(), 2, stage="testing") as pool:
+        with pytest.raises(WorkerError, match="worker process of testing died.*--workers 1"):
+            pool.map("die", [(i,) for i in range(4)])
+    assert not parallel._IN_WORKER
+
+
+def test_cli_workers_flag_is_checked(tmp_path):
+    env = {**os.environ, "GLARE_WORKERS": "zero"}
+    out = subprocess.run([sys.executable, "-c", "import sys; from glare.cli import main; sys.exit(main())", "plan", "example:stack",
+                          "-o", str(tmp_path / "p.json"), "--workers", "0"], capture_output=True, text=True, env=env)
+    assert out.returncode == 2 and "--workers: expected a whole number >= 1" in out.stderr
+    out = subprocess.run([sys.executable, "-c", "import sys; from glare.cli import main; sys.exit(main())", "plan", "example:stack",
+                          "-o", str(tmp_path / "p.json")], capture_output=True, text=True, env=env)
+    assert out.returncode != 0 and "GLARE_WORKERS must be a whole number" in out.stdout + out.stderr
