@@ -26,14 +26,14 @@ from glare.verify import validate
 
 @pytest.fixture
 def pool_calls(monkeypatch):
-    """Stages that handed work to a pool: ``[(stage, tasks)]``."""
+    """The work handed to pools: ``[(stage, method, tasks)]``."""
     calls = []
     real = WorkerPool.map
 
-    def counted(self, method, tasks):
+    def counted(self, method, tasks, keys=None):
         tasks = list(tasks)
-        calls.append((self.stage, len(tasks)))
-        return real(self, method, tasks)
+        calls.append((self.stage, method, len(tasks)))
+        return real(self, method, tasks, keys)
 
     monkeypatch.setattr(WorkerPool, "map", counted)
     return calls
@@ -65,8 +65,8 @@ def test_generated_plan_and_verdicts_equal_for_one_and_two_workers(bolted, pool_
     serial = run(assembly, relations=relations, groups=True, workers=1)
     assert pool_calls == []
     two = run(assembly, relations=relations, groups=True, workers=2)
-    stages = {stage for stage, _ in pool_calls}
-    assert {"planning", "validation"} <= stages, pool_calls
+    methods = {method for _, method, _ in pool_calls}
+    assert {"attempt", "step", "judge_chunk"} <= methods, pool_calls
     assert serial.final.success and serial.valid
     assert _without_timings(two.plan) == _without_timings(serial.plan)
     assert _without_timings(two.final) == _without_timings(serial.final)
@@ -86,7 +86,7 @@ def test_a_wrong_plan_gets_the_same_failures_from_two_workers(bolted):
 def test_example_plan_equal_for_one_and_two_workers(pool_calls):
     serial = run("example:bolted_plate", up="auto", workers=1)
     two = run("example:bolted_plate", up="auto", workers=2)
-    assert any(stage == "choosing the up axis" for stage, _ in pool_calls)
+    assert any(method == "_trial" for _, method, _ in pool_calls)
     assert two.up_choice == serial.up_choice
     assert _without_timings(two.final) == _without_timings(serial.final)
     assert _report(two.validation) == _report(serial.validation)

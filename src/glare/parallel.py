@@ -4,30 +4,28 @@
 core), 1 for serial (no pool, no fork), N for N processes. Inside a worker it is always 1, so
 a stage called from another stage's worker never forks again.
 
-The pool forks after the caller built what every task reads (the collision world, the
-assembly's scenes): each worker owns a copy-on-write copy of it and the tasks carry only what
-changes (the parts removed so far), so nothing large is pickled. Results come back in task
-order whatever the order they finish in, which keeps every result identical to the serial
-run. A task's exception is raised in the caller as it was raised in the worker; a worker that
-dies makes a :class:`~glare.errors.WorkerError`, never a hang; the pool is shut down (and its
-processes joined) when the ``with`` block ends, however it ends.
+The pool forks after the caller built what every task reads (the collision world, the grasp
+checker): each worker owns a copy-on-write copy of it and the tasks carry only what changes
+(the parts removed so far), so nothing large is pickled. A task goes to the worker its key
+names (a part's tries always to the same worker), so the caches a worker builds for a part
+(swept volumes, hand solids, what blocked a grasp) serve that part's next tries as they do in
+one process. Results come back in task order, which keeps every result identical to the
+serial run. A task's exception is raised in the caller as it was raised in the worker; a
+worker that dies makes a :class:`~glare.errors.WorkerError`, never a hang; the workers are
+stopped and joined when the ``with`` block ends, however it ends.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
-from collections.abc import Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
-from typing import Any
+import traceback
+from collections.abc import Sequence
 
 from .errors import InputError, WorkerError
 
 __all__ = ["WorkerPool", "resolve_workers"]
 
-#: The object whose methods a worker process runs (its copy, set by the fork).
-_TARGET: Any = None
 _IN_WORKER = False
 
 
@@ -58,24 +56,37 @@ def resolve_workers(workers: int | None = None) -> int:
     return int(workers)
 
 
-def _init_worker(target) -> None:
-    global _IN_WORKER, _TARGET
+def _serve(target, conn) -> None:
+    """A worker's loop: ``(method, [args...])`` in, ``("ok", [results...])`` or ``("error",
+    exception, traceback text)`` out, until None or the parent's end closes."""
+    global _IN_WORKER
     _IN_WORKER = True
-    _TARGET = target
-
-
-def _call(method: str, args: tuple):
-    return getattr(_TARGET, method)(*args)
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):
+            break
+        if message is None:
+            break
+        method, batch = message
+        try:
+            fn = getattr(target, method)
+            conn.send(("ok", [fn(*args) for args in batch]))
+        except BaseException as exc:  # noqa: BLE001 -- every failure goes back to the caller
+            try:
+                conn.send(("error", exc, traceback.format_exc()))
+            except Exception:  # noqa: BLE001 -- an exception that does not pickle
+                conn.send(("error", RuntimeError(repr(exc)), traceback.format_exc()))
+    conn.close()
 
 
 class WorkerPool:
-    """`workers` forked processes that run methods of `target` (a copy made at the fork).
+    """`workers` forked processes that run methods of `target` (their copies, made at the fork).
 
     Parameters
     ----------
     target : object
-        What the tasks call methods of; the workers fork from the parent's state as it is
-        when the pool is made.
+        What the tasks call methods of, as it is when the pool is made.
     workers : int
         At least 2 (callers run serially themselves with 1).
     stage : str
@@ -85,28 +96,86 @@ class WorkerPool:
     def __init__(self, target, workers: int, *, stage: str) -> None:
         self.stage = stage
         self.workers = int(workers)
-        # Fork: the workers inherit `target` (a fork copies the initializer's arguments, it
-        # does not pickle them) and the world it built, and know they are workers.
-        self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("fork"),
-                                         initializer=_init_worker, initargs=(target,))
-
-    def map(self, method: str, tasks: Iterable[Sequence]) -> list:
-        """``[target.method(*task) for task in tasks]``, run by the workers, in task order."""
-        futures = [self._pool.submit(_call, method, tuple(task)) for task in tasks]
+        context = multiprocessing.get_context("fork")
+        self._conns, self._procs = [], []
         try:
-            return [f.result() for f in futures]
-        except BrokenProcessPool as exc:
-            raise WorkerError(f"a worker process of {self.stage} died ({exc}); run again with --workers 1 (or "
-                              "GLARE_WORKERS=1), or with fewer workers if memory ran out") from None
-        finally:
-            for f in futures:
-                f.cancel()
+            for _ in range(self.workers):
+                parent, child = context.Pipe()
+                proc = context.Process(target=_serve, args=(target, child), daemon=True)
+                proc.start()
+                child.close()
+                self._conns.append(parent)
+                self._procs.append(proc)
+        except BaseException:
+            self.close()
+            raise
+
+    def map(self, method: str, tasks: Sequence[Sequence], keys: Sequence[int] | None = None) -> list:
+        """``[target.method(*task) for task in tasks]``, run by the workers, in task order.
+
+        `keys` (one whole number per task) send tasks of the same key to the same worker;
+        None spreads them in turn."""
+        tasks = [tuple(t) for t in tasks]
+        keys = range(len(tasks)) if keys is None else keys
+        where = [int(k) % self.workers for k in keys]
+        batches = [[i for i, w in enumerate(where) if w == k] for k in range(self.workers)]
+        out: list = [None] * len(tasks)
+        try:
+            busy = []
+            for k, batch in enumerate(batches):
+                if batch:
+                    self._conns[k].send((method, [tasks[i] for i in batch]))
+                    busy.append(k)
+            failure = None
+            for k in busy:
+                reply = self._conns[k].recv()
+                if reply[0] == "ok":
+                    for i, result in zip(batches[k], reply[1]):
+                        out[i] = result
+                elif failure is None:
+                    failure = reply
+        except (EOFError, OSError, BrokenPipeError) as exc:
+            self.close()
+            raise WorkerError(f"a worker process of {self.stage} died ({type(exc).__name__}); run again with "
+                              "--workers 1 (or GLARE_WORKERS=1), or with fewer workers if memory ran out") from None
+        if failure is not None:
+            exc = failure[1]
+            exc.__cause__ = _RemoteTraceback(failure[2])
+            raise exc
+        return out
+
+    def broadcast(self, method: str, *args) -> None:
+        """``target.method(*args)`` in every worker (state the next tasks need)."""
+        self.map(method, [args] * self.workers, keys=range(self.workers))
 
     def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
+        """Stop and join the workers (a worker that does not stop within 10 s is killed)."""
+        for conn in self._conns:
+            try:
+                conn.send(None)
+            except (OSError, BrokenPipeError):
+                pass
+        for proc in self._procs:
+            proc.join(timeout=10.0)
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
+        for conn in self._conns:
+            conn.close()
+        self._conns, self._procs = [], []
 
     def __enter__(self) -> WorkerPool:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class _RemoteTraceback(Exception):
+    """The worker's traceback of an exception raised in it."""
+
+    def __init__(self, text: str) -> None:
+        super().__init__(text)
+
+    def __str__(self) -> str:
+        return "\n" + self.args[0]

@@ -338,7 +338,7 @@ def run(
 
             out = planner_fn(assembly, model, tolerances=tolerances, interference=interference, seed=seed,
                              n_directions=n_directions, fallback=not strict, groups=groups, up=lift, world=world,
-                             holder=holder, workers=workers, progress=on_removal if progress else None)
+                             holder=holder, workers=workers, pool=pool, progress=on_removal if progress else None)
         else:
             out = planner(assembly, model, seed=seed)
         timings["plan_s"] = timings.get("plan_s", 0.0) + time.perf_counter() - t0
@@ -347,15 +347,26 @@ def run(
                                                total_s=out.timings.total_s + timings["relations_s"]))
         return out
 
-    planned = plan_along(_PLUS_Z if auto else up)
-    up_choice = None
-    if auto:
-        t0, planning_s = time.perf_counter(), timings["plan_s"]
-        planned, up, up_choice = _choose_up(planned, plan_along, assembly, model, fixture=fixture,
-                                            tolerances=tolerances, interference=interference, world=world,
-                                            workers=workers, report_progress=report_progress)
-        # A second plan along the chosen axis counts in plan_s, not twice.
-        timings["up_s"] = time.perf_counter() - t0 - (timings["plan_s"] - planning_s)
+    pool = None
+    if planner is None and workers > 1:
+        from .planning.planner import PlanningPool
+
+        # Forked once the world and the grasp checker are built; both plans of "auto" and the
+        # ranking of the up axes between them use it, and each worker keeps its caches.
+        pool = PlanningPool(assembly, world, holder, workers)
+    try:
+        planned = plan_along(_PLUS_Z if auto else up)
+        up_choice = None
+        if auto:
+            t0, planning_s = time.perf_counter(), timings["plan_s"]
+            planned, up, up_choice = _choose_up(planned, plan_along, assembly, model, fixture=fixture,
+                                                tolerances=tolerances, interference=interference, world=world,
+                                                workers=workers, pool=pool, report_progress=report_progress)
+            # A second plan along the chosen axis counts in plan_s, not twice.
+            timings["up_s"] = time.perf_counter() - t0 - (timings["plan_s"] - planning_s)
+    finally:
+        if pool is not None:
+            pool.close()
 
     checker = stabilized = None
     if up is not None:
@@ -461,7 +472,7 @@ def _feasible_grasps(holder) -> GraspSource:
     return source
 
 
-def _choose_up(planned, plan_along, assembly, model, *, fixture, tolerances, interference, world, workers,
+def _choose_up(planned, plan_along, assembly, model, *, fixture, tolerances, interference, world, workers, pool,
                report_progress):
     """``(plan, up, UpChoice)`` for ``up="auto"``: `planned` (made with +z up) checked under
     each candidate up axis (:mod:`glare.planning.orientation`); when another axis wins, the
@@ -476,7 +487,7 @@ def _choose_up(planned, plan_along, assembly, model, *, fixture, tolerances, int
     relations = model if model is not None else RelationalModel()
     options = dict(fixture=fixture, tolerances=tolerances, interference=interference, world=world)
     trials = rank_ups(planned, assembly, relations, up_candidates(assembly, tolerances=tolerances), workers=workers,
-                      **options)
+                      pool=pool, **options)
     best = trials[0]
     plus_z = next(t for t in trials if t.label == "+z")
     if best is plus_z:

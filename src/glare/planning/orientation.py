@@ -133,7 +133,7 @@ class _Trials:
 
 def rank_ups(plan: Plan, assembly: Assembly, relations: RelationalModel, candidates, *, fixture: str | None = None,
              tolerances: Tolerances = TOLERANCES, interference: float = 0.0, world=None,
-             workers: int | None = 1) -> list[UpTrial]:
+             workers: int | None = 1, pool=None) -> list[UpTrial]:
     """Each of `candidates` (``[(label, up (3,))]``) tried on `plan`'s assembly order, best first.
 
     Parameters
@@ -151,6 +151,8 @@ def rank_ups(plan: Plan, assembly: Assembly, relations: RelationalModel, candida
     workers : int or None
         Processes that check the axes at once (:mod:`glare.parallel`; None for
         ``GLARE_WORKERS`` or every core); the ranking is the same for any number.
+    pool : glare.planning.planner.PlanningPool or None
+        Workers already forked with `assembly` and `world`, used instead of `workers`.
 
     Returns
     -------
@@ -160,7 +162,12 @@ def rank_ups(plan: Plan, assembly: Assembly, relations: RelationalModel, candida
     work = _Trials(plan, assembly, relations, fixture, tolerances, interference, world)
     candidates = [(label, np.asarray(up, dtype=np.float64)) for label, up in candidates]
     workers = min(resolve_workers(workers), len(candidates))
-    if workers > 1:
+    if pool is not None and len(candidates) > 1:
+        if pool.assembly is not assembly or pool.world is not world:
+            raise ValueError("rank_ups: the pool was made for another assembly or collision world")
+        trials = pool.rank(plan, relations, candidates, fixture=fixture, tolerances=tolerances,
+                           interference=interference)
+    elif workers > 1:
         with WorkerPool(work, workers, stage="choosing the up axis") as pool:
             trials = pool.map("trial", candidates)
     else:

@@ -65,7 +65,7 @@ from .primitives import removal_primitives
 from .space import RelativeSpace, relative_space
 from .visibility import cast_escape_rays, cluster_directions
 
-__all__ = ["plan", "plan_apart"]
+__all__ = ["plan", "plan_apart", "PlanningPool"]
 
 log = logging.getLogger(__name__)
 
@@ -148,11 +148,81 @@ def _supports(relations: list[Relation], up: np.ndarray | None) -> set[str]:
     return out
 
 
+class PlanningPool:
+    """Worker processes forked once for the plans of one assembly in one collision world and
+    grasp checker (:func:`glare.run` plans twice with ``--up auto`` and ranks the up axes in
+    between): a part's tries always go to the same worker, which keeps the caches of its world
+    and grasp checker for that part from round to round and from plan to plan, as one process
+    would.
+
+    Parameters
+    ----------
+    assembly : Assembly
+    world : CollisionWorld
+    holder : glare.cell.grasps.Holder or None
+    workers : int
+        At least 2.
+    """
+
+    def __init__(self, assembly: Assembly, world: CollisionWorld, holder, workers: int) -> None:
+        from ..parallel import WorkerPool
+
+        self.assembly, self.world, self.holder = assembly, world, holder
+        self._planner: _Planner | None = None
+        self._trials = None
+        self.workers = int(workers)
+        self._pool = WorkerPool(self, self.workers, stage="planning")
+
+    def map(self, method: str, tasks, keys=None) -> list:
+        return self._pool.map(method, tasks, keys)
+
+    def adopt(self, planner: _Planner) -> None:
+        """Make `planner` the plan the next tasks are part of, in every worker."""
+        self._pool.broadcast("_adopt", planner.portable())
+
+    def rank(self, plan: Plan, relations: RelationalModel, candidates, **options) -> list:
+        """:func:`glare.planning.orientation.rank_ups`'s trials of `candidates`, in the workers."""
+        self._pool.broadcast("_adopt_trials", plan, relations, options)
+        return self._pool.map("_trial", candidates)
+
+    def close(self) -> None:
+        self._pool.close()
+
+    def __enter__(self) -> PlanningPool:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- in a worker -------------------------------------------------------------------------
+    def _adopt(self, state: dict) -> None:
+        planner = _Planner.__new__(_Planner)
+        planner.__dict__.update(state, assembly=self.assembly, world=self.world, holder=self.holder, progress=None,
+                                pool=None, _scenes=None)
+        self._planner = planner
+
+    def attempt(self, *args):
+        return self._planner.remote_attempt(*args)
+
+    def step(self, *args):
+        return self._planner.remote_step(*args)
+
+    def _adopt_trials(self, plan, relations, options) -> None:
+        from .orientation import _Trials
+
+        self._trials = _Trials(plan, self.assembly, relations, options["fixture"], options["tolerances"],
+                               options["interference"], self.world)
+
+    def _trial(self, label, up):
+        return self._trials.trial(label, up)
+
+
 class _Planner:
     def __init__(self, assembly, relations, *, tolerances, interference, n_directions, n_samples, seed, up,
                  max_candidates, progress, fallback=True, groups=False, world=None, cell=None, holder=None,
-                 workers=1):
+                 workers=1, pool=None):
         self.workers = workers
+        self.pool = pool
         self.fallback = fallback
         self.groups = groups
         self.notes: list[str] = []
@@ -211,7 +281,8 @@ class _Planner:
         if pool is not None and len(todo) > 1:
             removed = tuple(n for n in self.assembly.names if n not in state)
             tasks = [(p, mode, removed, self.cache.get((p, "relations")) if mode == "sphere" else None) for p in todo]
-            for part, (outcome, times) in zip(todo, pool.map("remote_attempt", tasks)):
+            keys = [self.world.index[p] for p in todo]
+            for part, (outcome, times) in zip(todo, pool.map("attempt", tasks, keys=keys)):
                 self.cache[(part, mode)] = done[part] = outcome
                 for key, value in times.items():
                     self.times[key] += value
@@ -352,18 +423,26 @@ class _Planner:
 
     # -- algorithm 2 ------------------------------------------------------------------------
     def run(self) -> Plan:
-        pool = None
-        if self.workers > 1:
-            from ..parallel import WorkerPool
-
-            # Forked now, after the collision world, the samples and the grasp checker were
-            # built: every worker has them without pickling.
-            pool = WorkerPool(self, self.workers, stage="planning")
+        own = None
+        pool = self.pool
+        if pool is not None and (pool.assembly is not self.assembly or pool.world is not self.world
+                                 or pool.holder is not self.holder):
+            raise InputError("the planning pool was made for another assembly, collision world or grasp checker; "
+                             "make one PlanningPool per assembly, world and holder")
+        if pool is None and self.workers > 1:
+            pool = own = PlanningPool(self.assembly, self.world, self.holder, self.workers)
         try:
+            if pool is not None:
+                pool.adopt(self)
             return self._run(pool)
         finally:
-            if pool is not None:
-                pool.close()
+            if own is not None:
+                own.close()
+
+    def portable(self) -> dict:
+        """What a worker needs of this planner beside what it has (the assembly, the world and
+        the grasp checker it forked with)."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("assembly", "world", "holder", "progress", "pool", "_scenes")}
 
     def _run(self, pool) -> Plan:
         names = list(self.assembly.names)
@@ -431,7 +510,8 @@ class _Planner:
                     in enumerate(removed)]
             if pool is not None and len(jobs) > 1:
                 # Each step checks its part against the parts removed before this round only.
-                made = pool.map("remote_step", [(job, tuple(gone)) for job in jobs])
+                made = pool.map("step", [(job, tuple(gone)) for job in jobs],
+                                keys=[self.world.index[job[1]] for job in jobs])
                 for step, times in made:
                     for key, value in times.items():
                         self.times[key] += value
@@ -581,6 +661,7 @@ def plan(
     cell=None,
     holder=None,
     workers: int | None = None,
+    pool: PlanningPool | None = None,
     progress=None,
 ) -> Plan:
     """Plan the disassembly of `assembly` by translations (paper algorithms 1–3).
@@ -636,6 +717,9 @@ def plan(
     workers : int or None
         Processes that try the parts of one round (:mod:`glare.parallel`): None for
         ``GLARE_WORKERS`` or every core, 1 for serial. The plan is the same for any number.
+    pool : PlanningPool or None
+        Workers a caller keeps for several plans of `assembly` in `world` with `holder`
+        (:func:`glare.run` does); it takes the place of `workers`.
     progress : callable or None
         Called as ``progress(removed, total, part)`` after each removal.
 
@@ -673,7 +757,7 @@ def plan(
                        n_directions=int(n_directions), n_samples=int(n_samples), seed=seed, up=up,
                        max_candidates=int(max_candidates), progress=progress, fallback=bool(fallback),
                        groups=bool(groups), world=world, cell=cell, holder=holder,
-                       workers=resolve_workers(workers))
+                       workers=resolve_workers(workers), pool=pool)
     result = planner.run()
     if planner.holder is not None:
         from ..cell.grasps import plan_grasps
