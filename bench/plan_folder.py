@@ -13,13 +13,17 @@ quotes (skipped, and said so, when that folder is missing; the built-in examples
 ``glare.relations.extract_relations`` first (its time is reported apart), ``truth`` uses an
 example's true relations. Success is the validator's verdict (``glare.validate``), never
 the planner's claim. ``--results`` writes ``bench/results/plan_folder.json`` and ``.md``.
-Planning is seeded (``--seed``).
+Planning is seeded (``--seed``). Each assembly runs twice, side by side: with ``workers=1``
+(serial) and with every core (the default, :mod:`glare.parallel`); the table gives both
+plan and validate times, the number of workers and the speed-up, and the two plans must be
+the same (timings aside).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -41,12 +45,16 @@ QUICK_SHARED = DEFAULT_SHARED[:1]
 QUICK_EXAMPLES = ("bolted_plate", "interlocked")
 
 
-def _one(target: str, relations: str, seed: int) -> dict:
+WORKERS = len(os.sched_getaffinity(0))
+
+
+def _one(target: str, relations: str, seed: int, workers: int) -> dict:
     """Plan and validate one assembly in this process (:func:`glare.run`); return the measurements."""
     from functools import partial
 
     from glare import examples, run, validate
     from glare.io import step  # noqa: F401 - OpenCascade's import is not reading time
+    from glare.io.plan_json import plan_to_dict
 
     if target.startswith("example:"):
         name = target.split(":", 1)[1]
@@ -58,10 +66,14 @@ def _one(target: str, relations: str, seed: int) -> dict:
         source = examples.truth(name)
     else:
         source = "none" if relations == "none" else None  # None: plan() extracts them and times it
-    result = run(target, relations=source, seed=seed, validator=partial(validate, seed=seed))
+    result = run(target, relations=source, seed=seed, validator=partial(validate, seed=seed, workers=workers),
+                 workers=workers)
     assembly, planned, report, times = result.assembly, result.plan, result.validation, result.timings
     t = planned.timings
+    fingerprint = plan_to_dict(result.final)
+    fingerprint.pop("timings")
     return {
+        "workers": workers, "plan": json.dumps(fingerprint, sort_keys=True),
         "assembly": name, "parts": len(assembly), "triangles": int(sum(len(p.triangles) for p in assembly.parts)),
         "relations": relations, "removed": len(planned.steps), "planner_success": planned.success,
         "valid": report.valid, "success": planned.success and report.valid,
@@ -103,15 +115,20 @@ def _markdown(rows: list[dict]) -> str:
     body = []
     for r in rows:
         if "error" in r:
-            body.append([r["label"], "-", "error (see the JSON)", "-", "-", "-", "-", "-"])
+            body.append([r["label"], "-", "error (see the JSON)", "-", "-", "-", "-", "-", "-"])
             continue
         verdict = "yes" if r["success"] else ("plan rejected" if not r["valid"] else
                                               f"no ({r['parts'] - r['removed']} parts stuck)")
-        body.append([r["label"], r["parts"], verdict, f"{r['plan_s']:.2f}",
+        serial = r["serial"]
+        body.append([r["label"], r["parts"], verdict,
+                     f"{serial['plan_s']:.2f} / {r['plan_s']:.2f} = {serial['plan_s'] / r['plan_s']:.2f}×",
                      " / ".join(f"{r[k]:.2f}" for k in ("raycast_s", "directions_s", "collision_s", "symbolic_s")),
-                     f"{r['relations_s']:.2f}", f"{r['validate_s']:.2f}", f"{r['peak_mb']:.0f}"])
-    return markdown_table(["assembly", "parts", "valid plan", "plan s", "rays / dirs / collision / symbolic s",
-                           "relations s", "validate s", "peak MB"], body)
+                     f"{r['relations_s']:.2f}",
+                     f"{serial['validate_s']:.2f} / {r['validate_s']:.2f} = {serial['validate_s'] / r['validate_s']:.2f}×",
+                     "yes" if r["same_plan"] else "**NO**", f"{r['peak_mb']:.0f}"])
+    return markdown_table(["assembly", "parts", "valid plan", f"plan s, 1 / {WORKERS} workers",
+                           f"rays / dirs / collision / symbolic s ({WORKERS})", "relations s",
+                           f"validate s, 1 / {WORKERS} workers", "same plan", "peak MB"], body)
 
 
 def main(argv=None) -> int:
@@ -125,9 +142,10 @@ def main(argv=None) -> int:
                         help="write bench/results/plan_folder.json and .md (what the README quotes)")
     parser.add_argument("--json", type=Path, help="also write the rows, command, commit and CPU here")
     parser.add_argument("--one", help=argparse.SUPPRESS)
+    parser.add_argument("--workers", type=int, default=WORKERS, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
-        print(json.dumps(_one(args.one, args.relations, args.seed)))
+        print(json.dumps(_one(args.one, args.relations, args.seed, args.workers)))
         return 0
     rows = []
     header = (f"{'assembly':28s} {'parts':>5s} {'ok':>3s} {'plan s':>7s} {'rays':>6s} {'dirs':>6s} {'coll':>6s} "
@@ -136,16 +154,24 @@ def main(argv=None) -> int:
     targets, notes = _targets(args.paths, args.quick)
     for label, target in targets:
         relations = args.relations if args.relations != "truth" or target.startswith("example:") else "extract"
-        proc = subprocess.run([sys.executable, __file__, "--one", target, "--relations", relations,
-                               "--seed", str(args.seed)], capture_output=True, text=True)
+        found = []
+        for workers in (1, WORKERS):
+            proc = subprocess.run([sys.executable, __file__, "--one", target, "--relations", relations,
+                                   "--seed", str(args.seed), "--workers", str(workers)], capture_output=True, text=True)
+            if proc.returncode != 0:
+                break
+            found.append(json.loads(proc.stdout.strip().splitlines()[-1]))
         if proc.returncode != 0:
             print(f"{target}: failed\n{proc.stderr[-2000:]}")
             rows.append({"label": label, "assembly": target, "error": proc.stderr[-2000:]})
             continue
-        row = {"label": label, **json.loads(proc.stdout.strip().splitlines()[-1])}
+        serial, row = found
+        row = {"label": label, **row, "same_plan": serial.pop("plan") == row.pop("plan"),
+               "serial": {k: serial[k] for k in ("plan_s", "validate_s", "peak_mb", "valid")}}
         rows.append(row)
         ok = "yes" if row["success"] else ("inv" if not row["valid"] else "no")
-        print(f"{label[:28]:28s} {row['parts']:5d} {ok:>3s} {row['plan_s']:7.2f} {row['raycast_s']:6.2f} "
+        print(f"{label[:28]:28s} {row['parts']:5d} {ok:>3s} {row['plan_s']:7.2f} (serial {row['serial']['plan_s']:.2f}, "
+              f"same plan {row['same_plan']}) {row['raycast_s']:6.2f} "
               f"{row['directions_s']:6.2f} {row['collision_s']:6.2f} {row['symbolic_s']:6.2f} {row['relations_s']:6.2f} "
               f"{row['validate_s']:7.2f} {row['peak_mb']:8.0f}", flush=True)
         for failure in row["failures"][:3]:
@@ -159,7 +185,10 @@ def main(argv=None) -> int:
         write_results("plan_folder", {"relations": args.relations, "seed": args.seed, "rows": rows},
                       {"main": _markdown(rows)}, title="Planning on real assemblies", quick=args.quick,
                       data=f"{names}; {where[args.relations]}; planner seed {args.seed}; each in its own process",
-                      notes=notes + ["valid plan: every part removed and glare.validate accepts the plan. "
+                      notes=notes + [f"Each assembly planned and validated with workers=1, then on {WORKERS} workers "
+                                     "(every core), each in its own process; the stage columns are the parallel "
+                                     "run's (summed over workers). same plan: both plans equal, timings aside. "
+                                     "valid plan: every part removed and glare.validate accepts the plan. "
                                      "plan s includes the relations column when relations are extracted; "
                                      "stages can repeat per part, so they need not sum to plan s."])
     return 0

@@ -184,7 +184,9 @@ def _targets(rows: list[dict], real: list[dict], quick: bool) -> list[list[str]]
         out.append(["glare plan >= 10x faster than the naive 6-axis sweep", "not run (no ../shared/data)", "-"])
     small = rows[0]
     five = next((r for r in rows if r["parts"] == 5 * small["parts"]), None)
-    if five is not None:
+    if five is None:
+        out.append(["planner time <= 5x for 5x the parts", "not run (--quick has no 5x size)", "-"])
+    else:
         growth = five["planner_s"] / small["planner_s"]
         out.append([f"planner time <= 5x for 5x the parts ({small['parts']} -> {five['parts']})",
                     f"{small['planner_s']:.1f} s -> {five['planner_s']:.1f} s = {growth:.2f}x", met(growth <= 5.0)])

@@ -168,6 +168,12 @@ class _Steps:
             return [self.judge(k, remaining) for k, remaining in jobs]
         from ..parallel import WorkerPool
 
+        # Every solid is built once, before the fork, not once per worker (their repair notes
+        # are still counted where a step first meets the part).
+        replay = self.replay
+        for name in replay.assembly.names:
+            if name not in replay.solids:
+                replay.solids[name] = solid(replay.assembly.part(name))
         # Runs of consecutive steps, a few per worker: early steps have more parts in place
         # and cost more, so small runs keep both busy to the end.
         size = max(1, -(-len(jobs) // (4 * workers)))
