@@ -1,4 +1,6 @@
-"""glare.verify shares no code with the planner: it imports model/, io/, errors, tolerances only."""
+"""glare.verify shares no code with the planner: it imports model/, io/, errors, tolerances only,
+and glare.parallel (a pool of worker processes that runs what it is given: no geometry, no
+planning)."""
 
 import ast
 import subprocess
@@ -8,7 +10,7 @@ from pathlib import Path
 import glare.verify
 
 FORBIDDEN = ("glare.planning", "glare.geometry", "glare.relations")
-ALLOWED = {"glare.model", "glare.io", "glare.errors", "glare.tolerances"}
+ALLOWED = {"glare.model", "glare.io", "glare.errors", "glare.tolerances", "glare.parallel"}
 PACKAGE = Path(glare.verify.__file__).parent
 
 
