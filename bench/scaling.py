@@ -43,8 +43,8 @@ WORKERS = len(os.sched_getaffinity(0))
 
 
 def _timed(argv: list[str]) -> dict:
-    """Wall seconds, peak RSS (MB), exit code and the load average before, of `argv` in a
-    fresh process. The peak is the largest one process reached (the parent or one worker;
+    """Wall seconds, CPU seconds (its workers' included), peak RSS (MB), exit code and the
+    load average before, of `argv` in a fresh process. The peak is the largest one process reached (the parent or one worker;
     forked workers share most pages with it)."""
     load = os.getloadavg()[0]
     with tempfile.TemporaryFile() as err:
@@ -55,7 +55,8 @@ def _timed(argv: list[str]) -> dict:
         err.seek(0)
         stderr = err.read().decode(errors="replace")
     rc = os.waitstatus_to_exitcode(status)
-    return {"wall_s": wall, "rss_mb": usage.ru_maxrss / 1024.0, "rc": rc, "load": round(load, 2),
+    return {"wall_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime, "rss_mb": usage.ru_maxrss / 1024.0, "rc": rc,
+            "load": round(load, 2),
             "stderr_tail": stderr[-300:] if rc not in (0, 3) else ""}
 
 
@@ -220,6 +221,7 @@ def main() -> None:
                       f"{r['plan_step']['wall_s'] / r['info_step']['wall_s']:.2f}×",
                       f"{r['planner_s']:.1f}", f"{r['planner_s'] / base['planner_s']:.2f}× for {r['parts'] / base['parts']:.0f}× parts",
                       f"{pair[0]:.1f} / {pair[1]:.1f} = {pair[0] / pair[1]:.2f}×",
+                      f"{r['plan_mesh_serial']['cpu_s']:.1f} / {r['plan_mesh']['cpu_s']:.1f}",
                       f"{vpair[0]:.1f} / {vpair[1]:.1f} = {vpair[0] / vpair[1]:.2f}×",
                       f"{pair[1] + vpair[1]:.1f}",
                       f"{max(r['plan_mesh']['rss_mb'], r['validate_mesh']['rss_mb']):.0f}",
@@ -229,7 +231,7 @@ def main() -> None:
                                         _targets(rows, real, args.quick)),
               "main": markdown_table(
         ["parts", "glare info STEP s", "glare plan STEP s", "plan / info", "planner s", "planner vs smallest",
-         "glare plan meshes s, 1 / N workers", "glare validate s, 1 / N workers", "plan + validate s (N)",
+         "glare plan meshes s, 1 / N workers", "its CPU s, 1 / N", "glare validate s, 1 / N workers", "plan + validate s (N)",
          "peak MB", "complete, valid, same plan", "load"], table)}
     if real:
         tables["shared"] = markdown_table(
@@ -242,7 +244,8 @@ def main() -> None:
              "plan / info: `glare plan STEP` (load, relations, plan, grasps, --up auto, write) over `glare info STEP` "
              "(load) in the same run. planner s: the plan file's timings.total_s on N workers (relations and planning, "
              "no loading). glare plan meshes: `--workers 1` then the default, side by side; same plan: the two plan "
-             "files are equal, timings aside. plan + validate: `glare plan MESHES` then `glare validate MESHES PLAN`, "
+             "files are equal, timings aside; its CPU s: user + system seconds of the process and its workers (the "
+             "work done, whatever the load). plan + validate: `glare plan MESHES` then `glare validate MESHES PLAN`, "
              "two processes, on N workers. peak MB: the largest single process (parent or one worker). load: the "
              "1-minute load average before each command of the row (the machine is shared; 2 means both cores busy "
              "with other work)."]
