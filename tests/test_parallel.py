@@ -154,3 +154,39 @@ def test_cli_workers_flag_is_checked(tmp_path):
     out = subprocess.run([sys.executable, "-c", "import sys; from glare.cli import main; sys.exit(main())", "plan", "example:stack",
                           "-o", str(tmp_path / "p.json")], capture_output=True, text=True, env=env)
     assert out.returncode != 0 and "GLARE_WORKERS must be a whole number" in out.stdout + out.stderr
+
+
+def test_workers_exit_when_their_parent_is_killed(tmp_path):
+    # A parent killed mid-task (Ctrl-C twice, the OOM killer, a bench's timeout) leaves no
+    # worker behind: each reads the end of its pipe and exits.
+    code = ("import os, sys, time\n"
+            "from glare.parallel import WorkerPool\n"
+            "class T:\n"
+            "    def nap(self, s):\n"
+            "        time.sleep(s)\n"
+            "pool = WorkerPool(T(), 2, stage='testing')\n"
+            "print(' '.join(str(p.pid) for p in pool._procs), flush=True)\n"
+            "pool.map('nap', [(0.5,), (0.5,)])\n"
+            "time.sleep(60)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    pids = [int(p) for p in proc.stdout.readline().split()]
+    import signal
+    import time
+
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 10.0
+    alive = pids
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.1)
+        alive = [p for p in pids if _running(p)]
+    assert not alive, f"workers {alive} outlived their parent"
+
+
+def _running(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False

@@ -56,11 +56,17 @@ def resolve_workers(workers: int | None = None) -> int:
     return int(workers)
 
 
-def _serve(target, conn) -> None:
+def _serve(target, conn, inherited) -> None:
     """A worker's loop: ``(method, [args...])`` in, ``("ok", [results...])`` or ``("error",
-    exception, traceback text)`` out, until None or the parent's end closes."""
+    exception, traceback text)`` out, until None or the parent's end closes.
+
+    `inherited` are the parent's ends of the pipes (this worker's and those forked before
+    it), which the fork copied: closed here, so that when the parent dies, however it dies,
+    every worker reads the end of its pipe and exits instead of waiting forever."""
     global _IN_WORKER
     _IN_WORKER = True
+    for end in inherited:
+        end.close()
     while True:
         try:
             message = conn.recv()
@@ -101,7 +107,7 @@ class WorkerPool:
         try:
             for _ in range(self.workers):
                 parent, child = context.Pipe()
-                proc = context.Process(target=_serve, args=(target, child), daemon=True)
+                proc = context.Process(target=_serve, args=(target, child, [*self._conns, parent]), daemon=True)
                 proc.start()
                 child.close()
                 self._conns.append(parent)
