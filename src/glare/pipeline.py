@@ -216,6 +216,10 @@ class RunOptions:
     validate_partial : bool
         Also check a plan that leaves parts in place (False saves the time where only
         complete plans count).
+    workers : int or None
+        Processes for the stages that split (glare.plan's rounds, the up axes of ``"auto"``,
+        the validator's steps; :mod:`glare.parallel`): None for ``GLARE_WORKERS`` or every
+        core, 1 for serial. Every result is the same for any number.
 
     Raises
     ------
@@ -241,6 +245,7 @@ class RunOptions:
     task_order: str = "assembly"
     validate: bool = True
     validate_partial: bool = True
+    workers: int | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.up, str) and self.up != "auto":
@@ -327,6 +332,9 @@ def run(
                          "another planner gets only the seed")
     tolerances, up, fixture, seed = options.tolerances, options.up, options.fixture, options.seed
     grasps = options.grasps and planner is None
+    from .parallel import resolve_workers
+
+    workers = resolve_workers(options.workers)
     report_progress = progress or _quiet
     timings: dict[str, float] = {}
 
@@ -370,8 +378,8 @@ def run(
 
             out = planner_fn(assembly, model, tolerances=tolerances, interference=options.interference,
                              seed=seed, n_directions=options.n_directions, fallback=not options.strict,
-                             groups=options.groups, up=lift, world=world, holder=holder,
-                             progress=on_removal if progress else None)
+                             groups=options.groups, up=lift, world=world, holder=holder, workers=workers,
+                             pool=pool, progress=on_removal if progress else None)
         else:
             out = planner(assembly, model, seed=seed)
         timings["plan_s"] = timings.get("plan_s", 0.0) + time.perf_counter() - t0
@@ -380,15 +388,26 @@ def run(
                                                total_s=out.timings.total_s + timings["relations_s"]))
         return out
 
-    planned = plan_along(_PLUS_Z if auto else up)
-    up_choice = None
-    if auto:
-        t0, planning_s = time.perf_counter(), timings["plan_s"]
-        planned, up, up_choice = _choose_up(planned, plan_along, assembly, model, fixture=fixture,
-                                            tolerances=tolerances, interference=options.interference, world=world,
-                                            report_progress=report_progress)
-        # A second plan along the chosen axis counts in plan_s, not twice.
-        timings["up_s"] = time.perf_counter() - t0 - (timings["plan_s"] - planning_s)
+    pool = None
+    if planner is None and workers > 1:
+        from .planning.planner import PlanningPool
+
+        # Forked once the world and the grasp checker are built; both plans of "auto" and the
+        # ranking of the up axes between them use it, and each worker keeps its caches.
+        pool = PlanningPool(assembly, world, holder, workers)
+    try:
+        planned = plan_along(_PLUS_Z if auto else up)
+        up_choice = None
+        if auto:
+            t0, planning_s = time.perf_counter(), timings["plan_s"]
+            planned, up, up_choice = _choose_up(planned, plan_along, assembly, model, fixture=fixture,
+                                                tolerances=tolerances, interference=options.interference, world=world,
+                                                workers=workers, pool=pool, report_progress=report_progress)
+            # A second plan along the chosen axis counts in plan_s, not twice.
+            timings["up_s"] = time.perf_counter() - t0 - (timings["plan_s"] - planning_s)
+    finally:
+        if pool is not None:
+            pool.close()
 
     checker = stabilized = None
     if up is not None:
@@ -462,12 +481,13 @@ def run(
 
     validation = None
     if options.validate and (options.validate_partial or final.success):
+        custom = validator
         if validator is None:
             from .verify import validate as validator
 
         report_progress(0, None, "validating")
         t0 = time.perf_counter()
-        validation = validator(assembly, final)
+        validation = validator(assembly, final, workers=workers) if custom is None else custom(assembly, final)
         timings["validate_s"] = time.perf_counter() - t0
 
     index = None
@@ -495,7 +515,8 @@ def _feasible_grasps(holder) -> GraspSource:
     return source
 
 
-def _choose_up(planned, plan_along, assembly, model, *, fixture, tolerances, interference, world, report_progress):
+def _choose_up(planned, plan_along, assembly, model, *, fixture, tolerances, interference, world, workers, pool,
+               report_progress):
     """``(plan, up, UpChoice)`` for ``up="auto"``: `planned` (made with +z up) checked under
     each candidate up axis (:mod:`glare.planning.orientation`); when another axis wins, the
     assembly is planned again along it and kept only if that plan removes as many parts and
@@ -508,7 +529,8 @@ def _choose_up(planned, plan_along, assembly, model, *, fixture, tolerances, int
     report_progress(0, None, "choosing the up axis")
     relations = model if model is not None else RelationalModel()
     options = dict(fixture=fixture, tolerances=tolerances, interference=interference, world=world)
-    trials = rank_ups(planned, assembly, relations, up_candidates(assembly, tolerances=tolerances), **options)
+    trials = rank_ups(planned, assembly, relations, up_candidates(assembly, tolerances=tolerances), workers=workers,
+                      pool=pool, **options)
     best = trials[0]
     plus_z = next(t for t in trials if t.label == "+z")
     if best is plus_z:

@@ -123,7 +123,7 @@ def test_a_stuck_part_is_swept_along_its_own_axis_where_no_ray_escapes(monkeypat
         return sweep(self, part, direction, obstacles, **kw)
 
     monkeypatch.setattr(CollisionWorld, "sweep", spy)
-    plan = glare.plan(assembly, relations)
+    plan = glare.plan(assembly, relations, workers=1)  # the spy sees only this process's sweeps
     assert not plan.success  # shut in: nothing can leave
     for way in (axis, -axis):
         assert any(np.allclose(d, way, atol=1e-9) for d in swept), f"{way} never swept"
