@@ -107,6 +107,13 @@ def test_step_tessellation_on_every_core_is_the_serial_one(monkeypatch):
 def test_workers_default_and_environment(monkeypatch):
     monkeypatch.delenv("GLARE_WORKERS", raising=False)
     assert resolve_workers(None) == len(os.sched_getaffinity(0))
+    # A small assembly plans serially by default (forking costs more than it gains); asked
+    # for, or by the environment, it gets its workers.
+    assert resolve_workers(None, parts=parallel.SERIAL_BELOW_PARTS - 1) == 1
+    assert resolve_workers(None, parts=parallel.SERIAL_BELOW_PARTS) == len(os.sched_getaffinity(0))
+    assert resolve_workers(2, parts=3) == 2
+    monkeypatch.setenv("GLARE_WORKERS", "2")
+    assert resolve_workers(None, parts=3) == 2
     monkeypatch.setenv("GLARE_WORKERS", "1")
     assert resolve_workers(None) == 1
     assert resolve_workers(3) == 3

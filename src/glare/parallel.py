@@ -27,10 +27,14 @@ from .errors import InputError, WorkerError
 __all__ = ["WorkerPool", "resolve_workers"]
 
 _IN_WORKER = False
+#: Below this many parts the default (None) is serial: forking the workers and handing each
+#: the plan costs some 0.3 s, more than a small assembly's plan gains from a second core.
+SERIAL_BELOW_PARTS = 30
 
 
-def resolve_workers(workers: int | None = None) -> int:
-    """The number of worker processes for `workers` (see the module docstring).
+def resolve_workers(workers: int | None = None, parts: int | None = None) -> int:
+    """The number of worker processes for `workers` (see the module docstring); with the
+    default (None, no ``GLARE_WORKERS``) 1 for fewer than :data:`SERIAL_BELOW_PARTS` `parts`.
 
     Raises
     ------
@@ -42,6 +46,8 @@ def resolve_workers(workers: int | None = None) -> int:
     if workers is None:
         text = os.environ.get("GLARE_WORKERS", "").strip()
         if not text:
+            if parts is not None and parts < SERIAL_BELOW_PARTS:
+                return 1
             return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
         try:
             workers = int(text)

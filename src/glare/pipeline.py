@@ -332,9 +332,6 @@ def run(
                          "another planner gets only the seed")
     tolerances, up, fixture, seed = options.tolerances, options.up, options.fixture, options.seed
     grasps = options.grasps and planner is None
-    from .parallel import resolve_workers
-
-    workers = resolve_workers(options.workers)
     report_progress = progress or _quiet
     timings: dict[str, float] = {}
 
@@ -348,6 +345,9 @@ def run(
     else:
         full = source
     assembly = exclude_parts(full, exclude)
+    from .parallel import resolve_workers
+
+    workers = resolve_workers(options.workers, len(assembly))
 
     t0 = time.perf_counter()
     model, computed = _relations(relations, full, assembly, exclude, tolerances, report_progress)

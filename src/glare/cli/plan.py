@@ -360,8 +360,8 @@ def _workers(text: str) -> int:
 
 def _workers_argument(p) -> None:
     p.add_argument("--workers", type=_workers, default=None, metavar="N",
-                   help="processes to use (default: GLARE_WORKERS, else every core; 1 runs serially); the "
-                        "result is the same for any number")
+                   help="processes to use (default: GLARE_WORKERS, else every core from 30 parts on; 1 runs "
+                        "serially); the result is the same for any number")
 
 
 def _cmd_plan(args) -> int:

@@ -716,7 +716,8 @@ def plan(
         later stages (:func:`glare.run` does); it takes the place of `cell`.
     workers : int or None
         Processes that try the parts of one round (:mod:`glare.parallel`): None for
-        ``GLARE_WORKERS`` or every core, 1 for serial. The plan is the same for any number.
+        ``GLARE_WORKERS`` or every core (serial below 30 parts), 1 for serial. The plan is
+        the same for any number.
     pool : PlanningPool or None
         Workers a caller keeps for several plans of `assembly` in `world` with `holder`
         (:func:`glare.run` does); it takes the place of `workers`.
@@ -757,7 +758,7 @@ def plan(
                        n_directions=int(n_directions), n_samples=int(n_samples), seed=seed, up=up,
                        max_candidates=int(max_candidates), progress=progress, fallback=bool(fallback),
                        groups=bool(groups), world=world, cell=cell, holder=holder,
-                       workers=resolve_workers(workers), pool=pool)
+                       workers=resolve_workers(workers, len(assembly)), pool=pool)
     result = planner.run()
     if planner.holder is not None:
         from ..cell.grasps import plan_grasps

@@ -131,7 +131,7 @@ def validate(
             inner = validate(assembly.subset(list(step.parts)), subplan, tolerances=tolerances,
                              interference=interference, strict=strict, rays=rays, n_samples=n_samples, seed=seed)
             items.append([replace(f, detail=f"in the subplan of step {step.index}: {f.detail}") for f in inner.failures])
-    judged = _Steps(plan, replay, grasps).judge_all(jobs, resolve_workers(workers))
+    judged = _Steps(plan, replay, grasps).judge_all(jobs, resolve_workers(workers, len(jobs)))
     failures: list[StepFailure] = []
     for item in items:
         failures += judged[item] if isinstance(item, int) else item
