@@ -77,9 +77,7 @@ def test_a_link_collision_forces_another_grasp():
     assert planned.step("target").grasp == TOP
 
 
-def test_an_arm_two_metres_away_says_by_how_much():
-    assembly, plan = wall_scene(TOP)
-    far = layout(base=(-2000.0, 0.0, 0.0))
+def _assert_out_of_reach_by_over_a_metre(assembly, plan, far):
     task, planned = build_task(plan, assembly, far, default_robot())
     step = next(s for s in task.steps if s.part == "target")
     match = re.fullmatch(r"pre-grasp: out of reach by (\d+) mm", step.reason)
@@ -87,6 +85,12 @@ def test_an_arm_two_metres_away_says_by_how_much():
     # The Panda reaches about 0.85 m: from 2 m away, more than a metre is missing.
     assert 1000 < int(match.group(1)) < 1700
     assert not task.executable and planned.executable is False
+    return task
+
+
+def test_an_arm_two_metres_away_says_by_how_much():
+    assembly, plan = wall_scene(TOP)
+    task = _assert_out_of_reach_by_over_a_metre(assembly, plan, layout(base=(-2000.0, 0.0, 0.0)))
     assert task.steps[0].reachable  # the wall is the fixture's
 
 
@@ -202,10 +206,4 @@ def test_the_shipped_cell_two_metres_off_says_by_how_much():
 
     assembly, plan = wall_scene(TOP)
     half_depth = (assembly.bounds[1, 0] - assembly.bounds[0, 0]) / 2
-    far = replace(default_layout(), arm_standoff=2000.0 - half_depth)
-    task, planned = build_task(plan, assembly, far, default_robot())
-    step = next(s for s in task.steps if s.part == "target")
-    match = re.fullmatch(r"pre-grasp: out of reach by (\d+) mm", step.reason)
-    assert not step.reachable and match
-    assert 1000 < int(match.group(1)) < 1700
-    assert not task.executable and planned.executable is False
+    _assert_out_of_reach_by_over_a_metre(assembly, plan, replace(default_layout(), arm_standoff=2000.0 - half_depth))
