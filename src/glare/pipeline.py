@@ -481,13 +481,15 @@ def run(
 
     validation = None
     if options.validate and (options.validate_partial or final.success):
-        custom = validator
         if validator is None:
-            from .verify import validate as validator
+            from functools import partial
 
+            from .verify import validate
+
+            validator = partial(validate, workers=workers)
         report_progress(0, None, "validating")
         t0 = time.perf_counter()
-        validation = validator(assembly, final, workers=workers) if custom is None else custom(assembly, final)
+        validation = validator(assembly, final)
         timings["validate_s"] = time.perf_counter() - t0
 
     index = None

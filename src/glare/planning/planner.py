@@ -748,7 +748,7 @@ def plan(
     t_start = time.perf_counter()
     relations_s = 0.0
     if relations is None:
-        from ..relations import extract_relations  # written in parallel; import on use
+        from ..relations import extract_relations  # on use: a plan given its relations never loads it
 
         t0 = time.perf_counter()
         relations = extract_relations(assembly, tolerances=tolerances)
