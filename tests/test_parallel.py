@@ -92,18 +92,6 @@ def test_example_plan_equal_for_one_and_two_workers(pool_calls):
     assert _report(two.validation) == _report(serial.validation)
 
 
-def test_step_tessellation_on_every_core_is_the_serial_one(monkeypatch):
-    from glare import examples
-    from glare.io.loader import load_assembly
-
-    meshes = {}
-    for workers in ("1", "2"):
-        monkeypatch.setenv("GLARE_WORKERS", workers)
-        assembly = load_assembly(examples.path("bolted_plate"))
-        meshes[workers] = {p.name: (p.vertices.tolist(), p.triangles.tolist()) for p in assembly.parts}
-    assert meshes["1"] == meshes["2"]
-
-
 def test_workers_default_and_environment(monkeypatch):
     monkeypatch.delenv("GLARE_WORKERS", raising=False)
     assert resolve_workers(None) == len(os.sched_getaffinity(0))

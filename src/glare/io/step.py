@@ -45,7 +45,6 @@ from OCP.collections import Sequence_TCollection_AsciiString, Sequence_TDF_Label
 
 from ..errors import CorruptCadError, DuplicatePartError, EmptyAssemblyError, InputError, MissingPathError
 from ..model.assembly import Assembly, Face, Part, SurfaceType
-from ..parallel import resolve_workers
 from .canonical import recognize, surface_fields
 from .formats import STEP_SUFFIXES
 
@@ -223,9 +222,9 @@ def _tessellate(solid: TopoDS_Shape, deflection: float, angular_deflection: floa
     params.DeflectionInterior = _INTERIOR_DEFLECTION * params.Deflection
     params.Angle = angular_deflection
     params.Relative = False
-    # The faces of a solid are meshed on every core (OCCT's threads): each face's mesh is
-    # its own, so the result is the serial one. GLARE_WORKERS=1 keeps it on one thread.
-    params.InParallel = resolve_workers() > 1
+    # Serial on purpose: OCCT's parallel meshing saved no measurable time, and a full test run
+    # once spun for over 13 minutes in a STEP read with it on (a corrupt-file test).
+    params.InParallel = False
     BRepMesh_IncrementalMesh(solid, params)
     all_nodes, all_tris, all_ids, faces = [], [], [], []
     offset = 0
