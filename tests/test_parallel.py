@@ -86,7 +86,7 @@ def test_a_wrong_plan_gets_the_same_failures_from_two_workers(bolted):
 def test_example_plan_equal_for_one_and_two_workers(pool_calls):
     serial = run("example:bolted_plate", RunOptions(up="auto", workers=1))
     two = run("example:bolted_plate", RunOptions(up="auto", workers=2))
-    assert any(method == "_trial" for _, method, _ in pool_calls)
+    assert {"_trial", "_nudges"} <= {method for _, method, _ in pool_calls}
     assert two.up_choice == serial.up_choice
     assert _without_timings(two.final) == _without_timings(serial.final)
     assert _report(two.validation) == _report(serial.validation)

@@ -143,3 +143,39 @@ class TestRunOptions:
     def test_options_in_place_of_a_run_options_are_refused(self):
         with pytest.raises(InputError, match="options must be a glare.RunOptions"):
             run("example:stack", {"optimize": True})
+
+
+def test_bare_meshes_are_segmented_once_for_relations_and_grasps(monkeypatch):
+    """The relations segment a part without faces into patches; the grasps start from those
+    patches instead of segmenting again, and plan as they did."""
+    from glare import pipeline
+    from glare.cell import grasps
+    from glare.io.plan_json import plan_to_dict
+    from glare.relations import extract, mesh_patches
+
+    calls = []
+
+    def counted(part, **kwargs):
+        calls.append(part.name)
+        return mesh_patches.segment_patches(part, **kwargs)
+
+    monkeypatch.setattr(extract, "segment_patches", counted)
+    monkeypatch.setattr(grasps, "segment_patches", counted)
+
+    def plan_of(result):
+        data = plan_to_dict(result.final)
+        data.pop("timings")
+        return data
+
+    options = RunOptions(workers=1, validate=False)
+    once = run("example:beam", options)
+    parts = once.assembly.names
+    assert not any(p.faces for p in once.assembly.parts)
+    assert sorted(calls) == sorted(parts) and all(s.grasp is not None for s in once.final.steps[:-1])
+    # As before: the grasps segment each part they hold themselves.
+    real = pipeline._relations
+    monkeypatch.setattr(pipeline, "_relations", lambda *args: real(*args)[:2] + (None,))
+    calls.clear()
+    twice = run("example:beam", options)
+    assert len(calls) > len(parts)
+    assert plan_of(twice) == plan_of(once)

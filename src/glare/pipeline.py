@@ -350,7 +350,7 @@ def run(
     workers = resolve_workers(options.workers, len(assembly))
 
     t0 = time.perf_counter()
-    model, computed = _relations(relations, full, assembly, exclude, tolerances, report_progress)
+    model, computed, patched = _relations(relations, full, assembly, exclude, tolerances, report_progress)
     timings["relations_s"] = time.perf_counter() - t0
 
     auto = isinstance(up, str)
@@ -365,7 +365,8 @@ def run(
         from .cell.grasps import Holder
         from .optimization.robot import default_robot
 
-        holder = Holder(assembly, (options.robot or default_robot()).cell, world, up=_PLUS_Z if auto else up)
+        holder = Holder(assembly, (options.robot or default_robot()).cell, world, up=_PLUS_Z if auto else up,
+                        patched=patched)
 
     def plan_along(lift) -> Plan:
         report_progress(0, len(assembly), "planning")
@@ -590,34 +591,38 @@ def _quiet(done: int, total: int | None, label: str) -> None:
 
 
 def _relations(relations, full: Assembly, assembly: Assembly, exclude: Sequence[str], tolerances: Tolerances,
-               progress) -> tuple[RelationalModel | None, bool]:
-    """(the planner's relations, whether they were computed here)."""
+               progress) -> tuple[RelationalModel | None, bool, dict | None]:
+    """(the planner's relations, whether they were computed here, and the parts without faces
+    as the extraction segmented them, by name, or None)."""
     from .model.relation import RelationalModel
 
     if relations is None or isinstance(relations, RelationalModel):
-        return relations, False
+        return relations, False, None
     if isinstance(relations, os.PathLike):
         from .io.relations_json import read_relations
 
-        return read_relations(relations, full).without_parts(exclude), False
+        return read_relations(relations, full).without_parts(exclude), False, None
     try:
         source = RelationsSource(relations)
     except ValueError:
         raise InputError(f"relations must be one of {', '.join(s.value for s in RelationsSource)}, a Path to a "
                          f"glare.relations/1 file or a RelationalModel, got {relations!r}") from None
     if source is RelationsSource.NONE:
-        return RelationalModel(), False
+        return RelationalModel(), False, None
     if source is RelationsSource.LEARNED:
         from .learning import extract_learned_relations
 
         progress(0, None, "predicting relations")
-        return extract_learned_relations(assembly, tolerances=tolerances), True
+        return extract_learned_relations(assembly, tolerances=tolerances), True, None
     if source is RelationsSource.HYBRID:
         from .learning import extract_hybrid_relations
 
         progress(0, None, "extracting and predicting relations")
-        return extract_hybrid_relations(assembly, tolerances=tolerances), True
-    from .relations import extract_relations
+        return extract_hybrid_relations(assembly, tolerances=tolerances), True, None
+    from .relations import extract_relations, with_patches
 
     progress(0, None, "extracting relations")
-    return extract_relations(assembly, tolerances=tolerances), True
+    # Segmented once: the grasps of a part without faces start from the same patches.
+    patched = with_patches(assembly)
+    segmented = {new.name: new for old, new in zip(assembly.parts, patched.parts) if new is not old}
+    return extract_relations(patched, tolerances=tolerances), True, segmented

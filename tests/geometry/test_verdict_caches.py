@@ -65,3 +65,52 @@ def test_a_hand_piece_is_judged_in_each_world_on_its_own(assembly):
         expected = world.convex_hits([ConvexPiece(piece.points)], obstacles)
         assert world.convex_hits([piece], obstacles) == expected
         assert world.convex_hits([piece], set(obstacles)) == expected
+
+
+class _WholeSilhouette(CollisionWorld):
+    """The sweep as it was before it was cut to the obstacle: every parallelogram of the
+    silhouette in the BVH, whatever the obstacle."""
+
+    def _swept(self, part, d, against, vertices=None, tag=""):
+        corners = np.array(list(itertools.product(*zip(self._hull_points.min(axis=0) - self.scale,
+                                                        self._hull_points.max(axis=0) + self.scale))))
+        return super()._swept(part, d, corners, vertices, tag)
+
+
+def test_a_sweep_cut_to_its_obstacle_judges_as_the_whole_silhouette(assembly, monkeypatch):
+    whole, cut = _WholeSilhouette(assembly), CollisionWorld(assembly)
+    sizes = {}
+    real = CollisionWorld._swept
+
+    def counted(self, part, d, against, vertices=None, tag=""):
+        model = real(self, part, d, against, vertices, tag)
+        sizes.setdefault(type(self) is CollisionWorld, []).append(0 if model is None else model.num_tris)
+        return model
+
+    monkeypatch.setattr(CollisionWorld, "_swept", counted)
+    for part, other in itertools.permutations(assembly.names, 2):
+        for d in _DIRECTIONS:
+            end = 2.0 * assembly.diagonal
+            assert cut._pair_hits(part, other, d, end) == whole._pair_hits(part, other, d, end), (part, other, d)
+    # Coal was asked the same pairs, and the cut sweeps left parallelograms out.
+    assert len(sizes[True]) == len(sizes[False]) > 0
+    assert sum(sizes[True]) < sum(sizes[False])
+
+
+def test_nudge_verdicts_move_from_one_world_to_another(assembly, monkeypatch):
+    """A worker's verdicts, handed to the parent's world, answer there as the parent's own."""
+    worker, parent = CollisionWorld(assembly), CollisionWorld(assembly)
+    travel = 0.05 * assembly.diagonal
+    expected = {(p, tuple(d)): worker.nudge(p, d, travel, assembly.names) for p in assembly.names
+                for d in _DIRECTIONS}
+    found = worker.new_nudge_verdicts()
+    assert found and worker.new_nudge_verdicts() == {}  # each verdict is handed on once
+    parent.learn_nudge_verdicts(found)
+
+    def judged(*args):
+        raise AssertionError("a verdict handed on was judged again")
+
+    monkeypatch.setattr(parent, "_nudge_hits", judged)
+    for (p, d), blockers in expected.items():
+        assert parent.nudge(p, np.array(d), travel, assembly.names) == blockers
+        assert parent.nudge(p, np.array(d), travel, set(assembly.names)) == blockers

@@ -745,9 +745,13 @@ class Holder:
         The planner's collision world of `assembly`.
     up : (3,) float or None
         Against gravity (for the ranking).
+    patched : mapping of str to Part, or None
+        Parts of `assembly` without faces, by name, as
+        :func:`~glare.relations.mesh_patches.segment_patches` segments them (the relations
+        did already): their grasps start from these patches instead of segmenting again.
     """
 
-    def __init__(self, assembly: Assembly, cell: Cell, world: CollisionWorld, *, up=None) -> None:
+    def __init__(self, assembly: Assembly, cell: Cell, world: CollisionWorld, *, up=None, patched=None) -> None:
         self.assembly = assembly
         self.cell = cell
         self.world = world
@@ -760,7 +764,9 @@ class Holder:
         self._drivers: dict[tuple, Grasp | str] = {}
         self._sockets: dict[tuple, Grasp | str] = {}
         self._hexagons: dict[tuple[str, bool], Hexagon | None] = {}
-        self._faces_of: dict[str, Part] = {}
+        # A part without faces gets the patches _faces would segment: the same call's result.
+        self._faces_of: dict[str, Part] = {name: part for name, part in (patched or {}).items()
+                                           if not assembly.part(name).faces}
         self._witness: dict[tuple, tuple] = {}
         self._removals: dict[tuple, list] = {}
         #: (8, 3) corners of the assembly's bounding box

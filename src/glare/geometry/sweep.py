@@ -43,6 +43,7 @@ steps jump over thin bars):
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass
 
@@ -125,13 +126,14 @@ class CollisionWorld:
         #: pair -> {part: (its pair-specific inset vertices, their BVH)} for the part(s)
         #: shrunk for that pair: interfering pairs and tessellation contacts
         self.allowance: dict[frozenset, dict[str, tuple[np.ndarray, coal.BVHModelOBBRSS]]]
-        self._swept_cache: dict[tuple, coal.BVHModelOBBRSS | None] = {}
+        self._swept_cache: dict[tuple, tuple | None] = {}
         #: (part, other, direction bytes, end) -> whether that pair sweep hits; a pair's verdict
         #: never depends on the other parts in place, and a planner asks the same pairs round
         #: after round as its neighbours leave
         self._pair_cache: dict[tuple, bool] = {}
         #: (part, other, (direction, distance)) -> whether that pair overlaps after the move (nudge)
         self._nudge_cache: dict[tuple, bool] = {}
+        self._nudges_sent = 0  # of _nudge_cache, by new_nudge_verdicts
         self._aabbs: np.ndarray | None = None  # (n, 2, 3) lo, hi of every part, for nudges
         self._witnesses_of: dict[str, np.ndarray] = {}
         self._solids: dict[str, manifold3d.Manifold | None] = {}
@@ -213,7 +215,7 @@ class CollisionWorld:
         distance : float
             Travel, units.
         obstacles : iterable of str
-            `part` itself is skipped.
+            `part` itself is skipped (a set is used as it is).
 
         Returns
         -------
@@ -229,14 +231,17 @@ class CollisionWorld:
             self._aabbs = np.array([[self.bodies[n].lo, self.bodies[n].hi] for n in self.names]).reshape(-1, 2, 3)
         near = (np.all(self._aabbs[:, 0] <= hi + self.contact, axis=1)
                 & np.all(self._aabbs[:, 1] >= lo - self.contact, axis=1))
-        wanted = set(obstacles) - {part}
+        # A set is used as it is (the stability check asks about every part in place, for
+        # every part and gravity direction).
+        wanted = obstacles if isinstance(obstacles, (set, frozenset)) else set(obstacles)
         # Rounded as the swept BVHs are (and -0.0 made 0.0): the same axis reached from two
         # up frames differs in its last bits.
         key = ((np.round(d / np.linalg.norm(d), 12) + 0.0).tobytes(), float(distance))
         if len(self._nudge_cache) > _PAIR_CACHE:
             self._nudge_cache.clear()
         out = []
-        for other in sorted(self.names[k] for k in np.flatnonzero(near) if self.names[k] in wanted):
+        for other in sorted(self.names[k] for k in np.flatnonzero(near) if self.names[k] in wanted
+                            and self.names[k] != part):
             # Each up axis the stability check tries nudges along its own gravity directions,
             # but the horizontal ones recur (+x is horizontal under +-y and +-z), and every
             # stage after the planner asks again: a pair's verdict is kept.
@@ -246,6 +251,23 @@ class CollisionWorld:
             if hit:
                 out.append(other)
         return tuple(out)
+
+    def new_nudge_verdicts(self) -> dict[tuple, bool]:
+        """The nudge verdicts this world found since the last call (all of them the first
+        time): a worker's, for the parent's copy of the world (:meth:`learn_nudge_verdicts`)."""
+        cache = self._nudge_cache
+        if self._nudges_sent > len(cache):  # the cache started over
+            self._nudges_sent = 0
+        found = dict(itertools.islice(cache.items(), self._nudges_sent, None))
+        self._nudges_sent = len(cache)
+        return found
+
+    def learn_nudge_verdicts(self, verdicts: dict[tuple, bool]) -> None:
+        """Keep `verdicts` another copy of this world found (:meth:`new_nudge_verdicts`): a
+        pair's verdict does not depend on which process judged it."""
+        if len(self._nudge_cache) + len(verdicts) > _PAIR_CACHE:
+            self._nudge_cache.clear()
+        self._nudge_cache.update(verdicts)
 
     def _nudge_hits(self, part: str, other: str, move: coal.Transform3s) -> bool:
         pair = frozenset((part, other))
@@ -378,13 +400,15 @@ class CollisionWorld:
                     break
         return Sweep(not blockers, tuple(sorted(blockers)), float(np.max(ends, initial=0.0)))
 
-    def _swept(self, part: str, d: np.ndarray, vertices=None, tag: str = "") -> coal.BVHModelOBBRSS | None:
-        """BVH of the silhouette of `part` (shrunk) swept along `d` across the whole assembly:
-        one parallelogram per edge whose two faces do not both face the same way along d and
-        are not coplanar.
+    def _silhouette(self, part: str, d: np.ndarray, vertices=None, tag: str = ""):
+        """The silhouette edges of `part` (shrunk, or `vertices`) along `d`: ``(a, b, lo, hi)``,
+        their ends (m, 3) and the bounds (m, 3) of the parallelogram each sweeps across the
+        whole assembly, in the frame of `d` (rows u, v, d of :func:`frame`); None without
+        any. An edge counts when its two faces do not both face the same way along d and are
+        not coplanar, and it does not run along d.
 
         Sweeping further than needed is harmless (beyond an obstacle there is nothing of it to
-        meet), so one BVH per part and direction serves every state; they are cached.
+        meet), so one set per part and direction serves every state; they are cached.
         """
         key = (part, tag, tuple(np.round(d, 12)))
         if key in self._swept_cache:
@@ -400,31 +424,61 @@ class CollisionWorld:
         # sweeps over without crossing its outline's sweep lies on the face at rest.
         keep &= np.einsum("ij,ij->i", body.face_normals[pairs[:, 0]], body.face_normals[pairs[:, 1]]) < 1.0 - 1e-9
         edges = np.vstack([body.adjacency_edges[keep], body.boundary_edges])
-        if len(edges) == 0:
-            self._swept_cache[key] = None
+        found = None
+        if len(edges):
+            vertices = body.shrunk if vertices is None else vertices
+            a, b = vertices[edges[:, 0]], vertices[edges[:, 1]]
+            along = np.abs(np.einsum("ij,j->i", b - a, d)) / np.maximum(np.linalg.norm(b - a, axis=1), 1e-300)
+            a, b = a[along < 1.0 - 1e-9], b[along < 1.0 - 1e-9]
+            if len(a):
+                axes = frame(d)
+                fa, fb = a @ axes.T, b @ axes.T
+                lo, hi = np.minimum(fa, fb), np.maximum(fa, fb)
+                hi[:, 2] += length
+                found = (np.ascontiguousarray(a), np.ascontiguousarray(b), lo, hi)
+        self._swept_cache[key] = found
+        return found
+
+    def _swept(self, part: str, d: np.ndarray, against: np.ndarray, vertices=None,
+               tag: str = "") -> coal.BVHModelOBBRSS | None:
+        """BVH of the silhouette of `part` swept along `d` across the whole assembly (one
+        parallelogram per edge of :meth:`_silhouette`), less the parallelograms whose bounds
+        in the frame of `d` miss those of the points `against` (k, 3) (the obstacle's mesh)
+        by more than twice the contact tolerance; None when none is left.
+
+        A parallelogram that meets a triangle of the obstacle shares a point with it, which
+        lies in both bounds in any frame: the parallelograms left out cannot meet it, so coal
+        finds the same contacts in this smaller BVH, and a big part swept past a small one
+        builds a few parallelograms instead of its whole silhouette.
+        """
+        found = self._silhouette(part, d, vertices, tag)
+        if found is None:
             return None
-        vertices = body.shrunk if vertices is None else vertices
-        a, b = vertices[edges[:, 0]], vertices[edges[:, 1]]
-        along = np.abs(np.einsum("ij,j->i", b - a, d)) / np.maximum(np.linalg.norm(b - a, axis=1), 1e-300)
-        a, b = a[along < 1.0 - 1e-9], b[along < 1.0 - 1e-9]
-        if len(a) == 0:
-            self._swept_cache[key] = None
+        a, b, lo, hi = found
+        projected = against @ frame(d).T
+        margin = 2.0 * self.contact
+        near = (np.all(lo <= projected.max(axis=0) + margin, axis=1)
+                & np.all(hi >= projected.min(axis=0) - margin, axis=1))
+        if not near.any():
             return None
+        a, b = a[near], b[near]
         n = len(a)
-        offset = d * length
+        offset = d * (1.01 * self.scale + self.contact)
         vertices = np.vstack([a, b, a + offset, b + offset])
         i = np.arange(n)
         faces = np.vstack([np.column_stack([i, i + n, i + 3 * n]), np.column_stack([i, i + 3 * n, i + 2 * n])])
-        self._swept_cache[key] = model = bvh(vertices, faces)
-        return model
+        return bvh(vertices, faces)
 
     def _pair_hits(self, part: str, other: str, d: np.ndarray, end: float) -> bool:
         pair = frozenset((part, other))
-        fixed = self.bodies[other].bvh
+        # The obstacle as its BVH holds it, and its vertices (what the sweep is cut to).
+        fixed, against = self.bodies[other].bvh, self.bodies[other].shrunk
         if pair in self.allowance:
             entry = self.allowance[pair]
+            if other in entry:
+                against, fixed = entry[other]
             if part not in entry:
-                moving = self._swept(part, d)
+                moving = self._swept(part, d, against)
             elif pair in self.tessellation_contacts:
                 # Vertices set deeper than the two chord errors cannot lie in a tessellation
                 # overlap, so one that enters the other part is a collision. Coal alone can miss one: a
@@ -433,11 +487,9 @@ class CollisionWorld:
                 if (self._rays_enter(part, other, d, end, origins=self._witnesses(part))
                         or self._rays_enter(other, part, -d, end, origins=self._witnesses(other))):
                     return True
-                moving = self._swept(part, d, entry[part][0], tag="chord")
+                moving = self._swept(part, d, against, entry[part][0], tag="chord")
             else:
-                moving = self._swept(part, d, entry[part][0], tag=other)
-            if other in entry:
-                fixed = entry[other][1]
+                moving = self._swept(part, d, against, entry[part][0], tag=other)
         elif pair in self.interfering:
             return self._deep_hits(part, other, d, end)
         else:
@@ -445,7 +497,7 @@ class CollisionWorld:
             # Only a sweep no sample finds blocked goes to coal, which decides exactly.
             if self._rays_enter(part, other, d, end) or self._rays_enter(other, part, -d, end):
                 return True
-            moving = self._swept(part, d)
+            moving = self._swept(part, d, against)
         identity = coal.Transform3s()
         if moving is not None:
             if coal.collide(moving, identity, fixed, identity, coal.CollisionRequest(), coal.CollisionResult()):

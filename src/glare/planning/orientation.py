@@ -202,6 +202,8 @@ def rank_ups(plan: Plan, assembly: Assembly, relations: RelationalModel, candida
                 found = [work.trial(*task) for task in tasks]
             for i, trial in zip(batch, found):
                 trials[i] = trial
+        if shared:
+            pool.gather_nudges()
     finally:
         if own is not None:
             own.close()

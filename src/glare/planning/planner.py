@@ -200,6 +200,13 @@ class PlanningPool:
         (:func:`glare.planning.orientation.rank_ups`), in every worker."""
         self._pool.broadcast("_adopt_trials", plan, relations, options)
 
+    def gather_nudges(self) -> None:
+        """Give the parent's world the nudge verdicts the workers found (the stability checks
+        of ``_trial`` tasks): the parent checks the chosen up axis again, as one process would
+        with the verdicts of its own trial at hand."""
+        for found in self._pool.map("_nudges", [()] * self.workers, keys=range(self.workers)):
+            self.world.learn_nudge_verdicts(found)
+
     def close(self) -> None:
         self._pool.close()
 
@@ -213,7 +220,7 @@ class PlanningPool:
     def _adopt(self, state: dict) -> None:
         planner = _Planner.__new__(_Planner)
         planner.__dict__.update(state, assembly=self.assembly, world=self.world, holder=self.holder, progress=None,
-                                pool=None, _scenes=None)
+                                pool=None, _scenes=None, _own=None)
         self._planner = planner
 
     def attempt(self, *args):
@@ -230,6 +237,9 @@ class PlanningPool:
 
     def _trial(self, label, up, most_holds=None):
         return self._trials.trial(label, up, most_holds)
+
+    def _nudges(self) -> dict:
+        return self.world.new_nudge_verdicts()
 
 
 class _Planner:
@@ -279,6 +289,7 @@ class _Planner:
         self.times["grasps_s"] = 0.0
         self._scenes: tuple[frozenset, RayScene] | None = None
         self._rels: tuple[frozenset, list[Relation]] | None = None
+        self._own: tuple[list[Relation], dict[str, list[Relation]]] | None = None
 
     def scene(self, state: set[str]) -> RayScene:
         """The ray scene of the parts in `state` (the last one is kept: a round asks for the
@@ -296,6 +307,17 @@ class _Planner:
         if self._rels is None or self._rels[0] != key:
             self._rels = key, [r for r in self.relations if r.parts[0] in state and r.parts[1] in state]
         return self._rels[1]
+
+    def own(self, part: str, rels: list[Relation]) -> list[Relation]:
+        """The relations of `rels` that `part` is in, in their order: grouped once per list
+        (a round asks for every part's; the last list's groups are kept)."""
+        if self._own is None or self._own[0] is not rels:
+            groups: dict[str, list[Relation]] = {}
+            for r in rels:
+                for name in dict.fromkeys(r.parts):
+                    groups.setdefault(name, []).append(r)
+            self._own = rels, groups
+        return self._own[1].get(part, [])
 
     # -- one round's tries, in parallel -----------------------------------------------------
     def attempts(self, tier, mode: str, state: set[str], rels: list[Relation], pool) -> list[_Try]:
@@ -349,7 +371,7 @@ class _Planner:
         if self._cached(part, mode, state):
             return self.cache[(part, mode)]
         t0 = time.perf_counter()
-        own = [r for r in rels if part in r.parts]
+        own = self.own(part, rels)
         space = self._space(part, own)
         search = space if mode == "relations" else self._space(part, [])
         self.times["directions_s"] += time.perf_counter() - t0
@@ -477,7 +499,8 @@ class _Planner:
     def portable(self) -> dict:
         """What a worker needs of this planner beside what it has (the assembly, the world and
         the grasp checker it forked with)."""
-        return {k: v for k, v in self.__dict__.items() if k not in ("assembly", "world", "holder", "progress", "pool", "_scenes")}
+        return {k: v for k, v in self.__dict__.items()
+                if k not in ("assembly", "world", "holder", "progress", "pool", "_scenes", "_own")}
 
     def _run(self, pool) -> Plan:
         names = list(self.assembly.names)
@@ -500,7 +523,7 @@ class _Planner:
             bases = {max(comp, key=lambda p: (self.volume[p], p)) for comp in self._touching(state) if len(comp) > 1}
             order = []
             for comp in queue:
-                costs = {p: self._cost(p, [r for r in rels if p in r.parts]) for p in comp}
+                costs = {p: self._cost(p, self.own(p, rels)) for p in comp}
                 order += [(subgraph_ids[frozenset(comp)], p) for p in sorted(comp, key=lambda p: (costs[p], p))]
             removed: list[tuple[str, int, _Try, list]] = []
             tiers = [("relations", [x for x in order if x[1] not in supports and x[1] not in bases]),

@@ -332,7 +332,7 @@ class StabilityChecker:
         if body in self._blocker_cache:
             return self._blocker_cache[body]
         world = self.world
-        everything = [n for n in self.assembly.names if n not in set(body)]
+        everything = frozenset(self.assembly.names) - set(body)
         travel = max(self.tolerances.fit_clearance, 10.0 * world.contact)
 
         def hits(d: np.ndarray) -> frozenset:
