@@ -18,8 +18,14 @@ import numpy as np
 __all__ = ["frame", "box_in_frame"]
 
 
+#: Frames made, by their direction's shape and bytes: a planner's sweeps and ray tests ask for the
+#: frames of the same few hundred directions tens of thousands of times.
+_FRAMES: dict[tuple, np.ndarray] = {}
+
+
 def frame(direction: np.ndarray) -> np.ndarray:
-    """(3, 3) orthonormal rows ``u, v, d``: two axes across `direction` and `direction` itself.
+    """(3, 3) orthonormal rows ``u, v, d``: two axes across `direction` and `direction` itself
+    (read-only: the frame of a direction is made once).
 
     Parameters
     ----------
@@ -27,10 +33,17 @@ def frame(direction: np.ndarray) -> np.ndarray:
         Unit vector.
     """
     d = np.asarray(direction, dtype=np.float64)
-    helper = np.eye(3)[int(np.argmin(np.abs(d)))]
-    u = np.cross(d, helper)
-    u /= np.linalg.norm(u)
-    return np.array([u, np.cross(d, u), d])
+    key = (d.shape, d.tobytes())
+    found = _FRAMES.get(key)
+    if found is None:
+        if len(_FRAMES) > 65536:
+            _FRAMES.clear()
+        helper = np.eye(3)[int(np.argmin(np.abs(d)))]
+        u = np.cross(d, helper)
+        u /= np.linalg.norm(u)
+        found = _FRAMES[key] = np.array([u, np.cross(d, u), d])
+        found.flags.writeable = False
+    return found
 
 
 def box_in_frame(points: np.ndarray, axes: np.ndarray) -> np.ndarray:

@@ -229,8 +229,7 @@ class CollisionWorld:
         move = coal.Transform3s(np.eye(3), offset)
         if self._aabbs is None:
             self._aabbs = np.array([[self.bodies[n].lo, self.bodies[n].hi] for n in self.names]).reshape(-1, 2, 3)
-        near = (np.all(self._aabbs[:, 0] <= hi + self.contact, axis=1)
-                & np.all(self._aabbs[:, 1] >= lo - self.contact, axis=1))
+        near = ((self._aabbs[:, 0] <= hi + self.contact) & (self._aabbs[:, 1] >= lo - self.contact)).all(axis=1)
         # A set is used as it is (the stability check asks about every part in place, for
         # every part and gravity direction).
         wanted = obstacles if isinstance(obstacles, (set, frozenset)) else set(obstacles)
@@ -315,9 +314,8 @@ class CollisionWorld:
             piece = piece if isinstance(piece, ConvexPiece) else ConvexPiece(piece)
             # Broad phase: only parts whose boxes the solid's box meets (the pieces far from
             # everything cost one box test).
-            near = [j for j in np.flatnonzero(np.all(self._aabbs[:, 0] < piece.hi, axis=1)
-                                              & np.all(self._aabbs[:, 1] > piece.lo, axis=1))
-                    if self.names[j] in wanted]
+            meets = ((self._aabbs[:, 0] < piece.hi) & (self._aabbs[:, 1] > piece.lo)).all(axis=1)
+            near = [j for j in np.flatnonzero(meets) if self.names[j] in wanted]
             if not near:
                 continue
             # A piece meets a part or not whatever else is in place, and a hand's pieces are
