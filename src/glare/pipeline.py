@@ -367,6 +367,16 @@ def run(
 
         holder = Holder(assembly, (options.robot or default_robot()).cell, world, up=_PLUS_Z if auto else up)
 
+    fixture_top = None
+    if options.cell is not None:
+        import numpy as np
+
+        # The fixture's top (its height does not depend on the plan; its footprint does, so
+        # the planner keeps parts from going below it anywhere over the assembly's bounds).
+        top = options.cell.placed(assembly.bounds, assembly.units, None).fixture
+        half = np.asarray(top.size[:2], dtype=np.float64) / 2
+        fixture_top = (np.asarray(top.position[:2]) - half, np.asarray(top.position[:2]) + half, float(top.position[2]))
+
     def plan_along(lift) -> Plan:
         report_progress(0, len(assembly), "planning")
         t0 = time.perf_counter()
@@ -379,7 +389,8 @@ def run(
             out = planner_fn(assembly, model, tolerances=tolerances, interference=options.interference,
                              seed=seed, n_directions=options.n_directions, fallback=not options.strict,
                              groups=options.groups, up=lift, world=world, holder=holder, workers=workers,
-                             pool=pool, memo=memo, progress=on_removal if progress else None)
+                             pool=pool, memo=memo, progress=on_removal if progress else None,
+                             fixture_top=fixture_top)
         else:
             out = planner(assembly, model, seed=seed)
         timings["plan_s"] = timings.get("plan_s", 0.0) + time.perf_counter() - t0
@@ -520,6 +531,8 @@ def _feasible_grasps(holder) -> GraspSource:
         twist = any(p.type is PrimitiveType.TWIST for p in step.primitives)
         return holder.feasible(step.parts, step.direction, in_place, twist=twist)
 
+    # The task tries the last-resort hands' grasps after the others', as the holder does.
+    source.in_turn = holder._in_turn
     return source
 
 

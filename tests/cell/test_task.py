@@ -78,11 +78,12 @@ def test_a_link_collision_forces_another_grasp():
 
 
 def test_a_part_taken_from_below_the_fixture_says_so():
-    # The post leaves downwards, held from underneath: the hand would come up through the
-    # fixture's top it stands on.
+    # The post slides off sideways, held from underneath: the hand would come up through the
+    # fixture's top it stands on. (Leaving downwards, it would go into the fixture itself:
+    # tests/cell/test_until_clear.py.)
     assembly, plan = wall_scene(TOP)
     below = grasp([0.0, 0.0, 0.0], [0, 0, 1], [0, 1, 0])
-    plan = replace(plan, steps=(replace(plan.steps[0], direction=(0, 0, -1), grasp=below), plan.steps[1]))
+    plan = replace(plan, steps=(replace(plan.steps[0], direction=(1, 0, 0), grasp=below), plan.steps[1]))
     task, planned = build_task(plan, assembly, layout(), default_robot())
     step = next(s for s in task.steps if s.part == "target")
     assert not step.reachable and step.reason.endswith(

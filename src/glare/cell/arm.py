@@ -344,6 +344,31 @@ class Arm:
         half, c = np.asarray(size, dtype=np.float64) * self.scale / 2, np.asarray(center, dtype=np.float64) * self.scale
         return Obstacle(name, coal.Box(*(2 * half)), coal.Transform3s(np.eye(3), c), np.array([c - half, c + half]))
 
+    def hand_obstacles(self, hand: Hand, width: float, tcp, allowance: float) -> list[Obstacle]:
+        """The hand's boxes with its jaws at `width`, its TCP at `tcp` (4, 4), each shrunk by
+        `allowance` (as :meth:`attached_hand` shrinks them), as :class:`Obstacle` s; assembly
+        frame and units in, metres inside."""
+        coal = self._coal
+        tcp = np.asarray(tcp, dtype=np.float64)
+        out = []
+        for box in hand.boxes(width):
+            half = np.maximum(np.asarray(box.half_extents) - allowance, 1e-6) * self.scale
+            centre = (tcp[:3, :3] @ np.asarray(box.center) + tcp[:3, 3]) * self.scale
+            corners = box.corners(tcp) * self.scale
+            out.append(Obstacle(f"hand {box.name}", coal.Box(*(2 * half)), coal.Transform3s(tcp[:3, :3], centre),
+                                np.array([corners.min(axis=0), corners.max(axis=0)])))
+        return out
+
+    def distance(self, moved: Obstacle, offset, other: Obstacle) -> float:
+        """Distance between `moved` translated by `offset` (3,) and `other`, assembly units:
+        exact for meshes and boxes apart (coal's distance query), 0 or less where they meet."""
+        coal = self._coal
+        t = moved.transform
+        shifted = coal.Transform3s(t.getRotation(), t.getTranslation() + np.asarray(offset, dtype=np.float64) * self.scale)
+        result = coal.DistanceResult()
+        gap = coal.distance(moved.geometry, shifted, other.geometry, other.transform, coal.DistanceRequest(), result)
+        return float(gap) / self.scale
+
     def link_poses(self, q) -> list[tuple[str, np.ndarray]]:
         """``(link, (4, 4) pose)`` of every collision mesh at `q`, assembly frame and units."""
         self._place(np.asarray(q, dtype=np.float64))

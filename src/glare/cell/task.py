@@ -12,8 +12,13 @@ must reach, by inverse kinematics within the joint limits (:meth:`glare.cell.arm
 
 - the pre-grasp (the grasp moved back by the standoff along its approach) and the straight
   approach from there onto the grasp;
-- every point of the removal: the hand rides with the part along the step's direction for its
-  distance, then a standoff further, so the transfer starts clear of the assembly;
+- every point of the removal: the hand rides with the part along the step's direction until
+  the part and the hand are a standoff from every part in place, the fixture and the table
+  for the rest of the way (:meth:`_Builder.until_clear`, exact distances, not the planner's distance,
+  which clears the whole assembly's extent so that any order may run it); the transfer
+  takes over there, and the insertion of an assembly task starts there. A removal that
+  drives the part into the fixture or the table before it is clear is refused as such:
+  no grasp or order changes it;
 - the same approach onto the part's feeder pose on the put-down table.
 
 Along these Cartesian paths IK is seeded with the previous point, so the joints move
@@ -88,7 +93,7 @@ from .arm import Arm, flange_pose
 from .layout import CellLayout, footprint
 from .motion import Trajectory, dwell, plan_transfer, time_path
 
-__all__ = ["TaskOptions", "GraspSource", "build_task", "feeder_poses", "removal_offset"]
+__all__ = ["TaskOptions", "GraspSource", "build_task", "feeder_poses"]
 
 #: Solutions at a Cartesian path's start tried before the path is given up.
 _PATH_STARTS = 4
@@ -108,7 +113,9 @@ _REORDER_TRIES = 24
 #: A hook for the grasp planner: ``source(step, in_place)`` gives the grasps that hold the
 #: step's parts with the hand clear of the parts `in_place` (names), best first; the task
 #: tries them in turn when the step's own grasp is out of the arm's reach. None: each step's
-#: own grasp only.
+#: own grasp only. A source with an ``in_turn(grasps)`` attribute (the grasp planner's
+#: :meth:`glare.cell.grasps.Holder._in_turn`) splits grasps into the regular hands' and the
+#: last-resort hands', tried after them; without one, every hand is regular.
 GraspSource = Callable[[Step, Sequence[str]], Sequence[Grasp]]
 
 
@@ -127,6 +134,9 @@ class TaskOptions:
         table or the fixture is not a collision (mm).
     drop_mm : float
         Height above the table at which a part is let go (mm).
+    clear_tol_mm : float
+        How finely the end of a removal is found (:meth:`_Builder.until_clear`): it lies at
+        most this much past the exact point (mm).
     transfer_timeout_s : float
         OMPL's planning time per transfer.
     seed : int
@@ -137,6 +147,7 @@ class TaskOptions:
     max_joint_step_rad: float = 0.25
     allowance_mm: float = 0.5
     drop_mm: float = 1.0
+    clear_tol_mm: float = 0.05
     transfer_timeout_s: float = 2.0
     seed: int = 0
 
@@ -148,11 +159,15 @@ class _Paths:
     grasp: Grasp
     hand: Hand
     approach: np.ndarray   # (k, n): pre-grasp -> grasp
-    removal: np.ndarray    # (k, n): grasp -> out, a standoff past the removal
+    removal: np.ndarray    # (k, n): grasp -> out, where the parts are clear (:meth:`_Builder.until_clear`)
     feeder: np.ndarray     # (k, n): feeder pre-grasp -> feeder grasp
     out_offset: np.ndarray  # (3,): the parts' offset at the end of `removal`
     flange_at_grasp: np.ndarray
     feeder_pose: np.ndarray  # (4, 4): the parts' motion from assembled to the table
+    #: reached with a last-resort hand, though a regular hand's grasp the arm reaches at the
+    #: assembly does not fit the slot laid out for the step's own: a table laid out for it
+    #: spares the last resort (and its tool changes)
+    unfitted: Grasp | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -167,12 +182,9 @@ class _Failure:
     #: the arm reached the path's start and lost it further on, where another solution at
     #: the start (another elbow or wrist configuration) may follow it through
     along: bool = False
-
-
-def removal_offset(step: Step) -> np.ndarray:
-    """(3,) float: where the step's parts are at the end of their removal (its direction
-    times its distance), assembly units."""
-    return np.asarray(step.direction, dtype=np.float64) * step.distance
+    #: the cell itself is in the way (the removal drives the parts into the fixture or the
+    #: table): no grasp and no order changes that
+    cell: bool = False
 
 
 def _twist_s(step: Step, robot: Robot) -> float:
@@ -303,6 +315,20 @@ class _Builder:
         self.fixture = self.arm.obstacle_box("fixture", fx.center, fx.size)
         self.table = self.arm.obstacle_box("put-down table", pd.center, pd.size)
         self.drop = options.drop_mm * mm
+        # A removal ends as far from what is in place as a hand's pre-grasp starts: the robot
+        # file's approach standoff. Less leaves OMPL a narrow passage (a plate lifted 5 mm off
+        # a base as large tilts into it at 7 degrees), and the transfers fail.
+        self.clear = self.standoff
+        self.clear_tol = options.clear_tol_mm * mm
+        self._sunk, self._slab_corners = {}, {}
+        for obstacle, slab in ((self.fixture, fx), (self.table, pd)):
+            size = np.asarray(slab.size, dtype=np.float64)
+            # Shrunk by the allowance, as for the hand: a part resting on the fixture slides along it.
+            self._sunk[obstacle.name] = self.arm.obstacle_box(obstacle.name, slab.center,
+                                                              np.maximum(size - 2 * self.allowance, 0.0))
+            signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
+            self._slab_corners[obstacle.name] = slab.center + signs * size / 2
+        self._clearances: dict[tuple, float | _Failure] = {}
         self.lay_out([s for s in plan.steps if s.part != plan.fixture])
 
     def _stands_on(self) -> np.ndarray | None:
@@ -330,6 +356,128 @@ class _Builder:
         slots = _slots(self.assembly, steps, self.layout, self.drop, self.plan.hands)
         self.feeders = {p: pose for p, (pose, _, _) in slots.items()}
         self.slots = {p: (lo, hi) for p, (_, lo, hi) in slots.items()}
+
+    def last_resort(self, grasp: Grasp) -> bool:
+        """Whether `grasp`'s hand is a last resort (``last_resort`` in the robot file)."""
+        try:
+            return bool(getattr(self.plan.hand(grasp.tool), "last_resort", False))
+        except KeyError:
+            return False
+
+    # ---- how far a removal goes ----
+
+    def until_clear(self, step: Step, in_place: Sequence[str], grasp: Grasp | None = None,
+                    hand: Hand | None = None) -> float | _Failure:
+        """How far the step's parts (and `hand` closed on them with `grasp`) travel along its
+        direction until they stay at least ``clear`` (the approach standoff) from every part
+        of `in_place`, the
+        fixture and the table for the rest of the way, assembly units; or why the removal
+        cannot end clear of the cell.
+
+        The planner's distance clears the whole assembly's extent (so that any order may run
+        it); the arm need only carry the parts out of what is in place now, and from there the
+        transfer (OMPL, every part in place an obstacle) takes over. The distance from the
+        moved parts to an obstacle changes by at most the travel, so a distance ``g`` above
+        ``clear`` at travel ``t`` keeps the parts clear over ``[t - (g - clear), t]``: walking
+        back from a travel where every obstacle near their path lies behind them by ``clear``
+        (past which it only grows), each exact distance query (coal) clears such a stretch,
+        down to where they are closer; the result is at most ``clear_tol`` past the exact
+        point. Obstacles whose shadow across the direction lies ``clear`` or more beside the
+        parts' are never closer and need no query.
+
+        The hand's boxes count shrunk by the allowance, as the transfer checks them: a pad
+        that reaches below a thin plate is clear of what the plate rested on only when the
+        transfer can start in any direction.
+
+        A removal whose parts would enter the fixture or the table (each shrunk by the
+        allowance, as a part resting on the fixture slides along its top) before they clear
+        the parts in place is a :class:`_Failure` that names it: the planner chose the
+        direction without the cell.
+        """
+        d = np.asarray(step.direction, dtype=np.float64)
+        d = d / np.linalg.norm(d)
+        others = tuple(sorted(p for p in in_place if p not in step.parts))
+        held = None if grasp is None or hand is None else (hand.name, np.asarray(grasp.pose).tobytes(), grasp.width)
+        key = (step.parts, tuple(np.round(d, 12)), others, held)
+        if key not in self._clearances:
+            pieces = [] if held is None else self.arm.hand_obstacles(hand, grasp.width, grasp.pose, self.allowance)
+            self._clearances[key] = self._until_clear(step, d, others, pieces)
+        return self._clearances[key]
+
+    def _until_clear(self, step: Step, d: np.ndarray, others: tuple[str, ...], pieces) -> float | _Failure:
+        from ..geometry.frames import frame
+
+        axes = frame(d)
+        points = [self.assembly.part(p).vertices for p in step.parts] + [o.bounds / self.arm.scale for o in pieces]
+        vertices = np.vstack(points) @ axes.T
+        lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+        parts = [self.parts[p] for p in step.parts]
+        moving = parts + list(pieces)
+
+        def near(points: dict[str, np.ndarray]) -> tuple[list[str], float]:
+            """The obstacles whose shadow comes within `clear` of the parts', and the travel
+            past which all of them lie `clear` behind the parts."""
+            names, farthest = [], -np.inf
+            for name, pts in points.items():
+                p = pts @ axes.T
+                o_lo, o_hi = p.min(axis=0), p.max(axis=0)
+                if np.linalg.norm(np.maximum(0.0, np.maximum(o_lo[:2] - hi[:2], lo[:2] - o_hi[:2]))) >= self.clear:
+                    continue
+                names.append(name)
+                farthest = max(farthest, o_hi[2] - lo[2])
+            return names, max(farthest + self.clear, 0.0) if names else 0.0
+
+        def gap(obstacles, t: float) -> float:
+            return min(self.arm.distance(m, d * t, o) for m in moving for o in obstacles)
+
+        def walk_back(obstacles, start: float) -> float:
+            """The least travel from which the parts stay `clear` of `obstacles` up to `start`
+            (where they are: every obstacle lies `clear` behind them)."""
+            if not obstacles:
+                return 0.0
+            t, g = start, gap(obstacles, start)
+            while t > 0.0:
+                if g - self.clear >= self.clear_tol:
+                    t = max(t - (g - self.clear), 0.0)  # clear all the way back to there
+                    g = gap(obstacles, t)
+                    continue
+                back = max(t - self.clear_tol, 0.0)
+                g_back = gap(obstacles, back)
+                if g_back < self.clear:
+                    return t
+                t, g = back, g_back
+            return 0.0
+
+        def enters(end: float) -> tuple[str, float] | None:
+            """The first slab (shrunk) the parts enter over travel ``[0, end]``, and where."""
+            for name, slab in self._sunk.items():
+                t = 0.0
+                while True:
+                    g = min(self.arm.distance(m, d * t, slab) for m in parts)
+                    if g <= 0.0:
+                        return name, t
+                    if t >= end:
+                        break
+                    t = min(t + max(g, self.clear_tol), end)
+            return None
+
+        names, start = near({p: self.assembly.part(p).vertices for p in others})
+        out_of_parts = walk_back([self.parts[p] for p in names], start)
+        travel, hit = out_of_parts, enters(out_of_parts)
+        if hit is None:
+            slabs, slab_start = near(self._slab_corners)
+            obstacles = [self.parts[p] for p in names] + [o for o in (self.fixture, self.table) if o.name in slabs]
+            travel = walk_back(obstacles, max(start, slab_start))
+            hit = enters(travel)
+        if hit is None:
+            return travel
+        units = self.assembly.units or "units"
+        slab, at = hit
+        shown = np.round(d, 3) + 0.0
+        why = f"removal: {step.part} goes into the {slab} after {at:.1f} {units} along ({shown[0]:g}, {shown[1]:g}, {shown[2]:g})"
+        if at < out_of_parts:
+            why += f", before it is {self.clear:g} {units} clear of the parts in place ({out_of_parts:.1f} {units} out)"
+        return _Failure(why, cell=True)
 
     # ---- Cartesian paths ----
 
@@ -429,8 +577,11 @@ class _Builder:
         pre = pose.copy()
         pre[:3, 3] -= approach * self.standoff
         open_width = hand.open_width(grasp.width)
+        travel = self.until_clear(step, in_place, grasp, hand)
+        if isinstance(travel, _Failure):
+            return travel
         direction = np.asarray(step.direction, dtype=np.float64)
-        out = removal_offset(step) + direction * self.standoff
+        out = direction / np.linalg.norm(direction) * travel
         legs = self._follow([
             (self._line(pre, approach * self.standoff), links_at_assembly, [self.fixture, self.table], open_width,
              "pre-grasp"),
@@ -586,17 +737,28 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
                 removed.update(step.parts)
         return out
 
+    def last_resorts(result: dict) -> int:
+        return sum(isinstance(r, _Paths) and builder.last_resort(r.grasp) for r in result.values())
+
     def settled(steps: Sequence[Step], baseline: int | None = None) -> dict[str, _Paths | _Failure | str]:
         """`reach` of `steps`; where a step is reached only with a grasp that turns its part
-        out of its slot, the table laid out again for the grasps that work (and those), kept
-        where fewer steps than `baseline` (default: than with the layout as it is) fail."""
+        out of its slot, or only with a last-resort hand where a regular hand's grasp does
+        that, the table laid out again for those grasps (and the ones that work), kept where
+        fewer steps than `baseline` fail (default: where fewer steps fail than with the layout
+        as it is, or as many and fewer take a last-resort hand)."""
         chosen = reach(steps)
-        baseline = _count_unreachable(chosen) if baseline is None else baseline
-        unfitted = {p: r.unfitted for p, r in chosen.items() if isinstance(r, _Failure) and r.unfitted is not None}
+        score = (_count_unreachable(chosen), last_resorts(chosen))
+
+        def better(result: dict) -> bool:
+            if baseline is not None:
+                return _count_unreachable(result) < baseline
+            return (_count_unreachable(result), last_resorts(result)) < score
+
+        unfitted = {p: r.unfitted for p, r in chosen.items() if isinstance(r, (_Failure, _Paths)) and r.unfitted is not None}
         if not unfitted:
             return chosen
-        laid = [replace(s, grasp=chosen[s.part].grasp if isinstance(chosen[s.part], _Paths)
-                        else unfitted.get(s.part, s.grasp)) for s in steps if s.part != plan.fixture]
+        laid = [replace(s, grasp=unfitted.get(s.part, chosen[s.part].grasp if isinstance(chosen[s.part], _Paths)
+                                               else s.grasp)) for s in steps if s.part != plan.fixture]
         kept = (builder.feeders, builder.slots, dict(cache))
         try:
             builder.lay_out(laid)
@@ -604,7 +766,7 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
             return chosen  # the grasps that work do not fit the table: keep the layout
         cache.clear()
         again = reach(steps)
-        if _count_unreachable(again) < baseline:
+        if better(again):
             return again
         builder.feeders, builder.slots = kept[0], kept[1]
         cache.clear()
@@ -725,6 +887,9 @@ def _reach_step(builder: _Builder, step: Step, in_place: list[str], q_seed, gras
     arm first (:func:`_facing`)."""
     if step.part == builder.plan.fixture:
         return "held by the fixture"
+    travel = builder.until_clear(step, in_place)
+    if isinstance(travel, _Failure):
+        return travel
     candidates = _alternatives(builder, step, grasps, in_place)
     if not candidates:
         reason = step.grasp_reason or "none planned"
@@ -734,6 +899,10 @@ def _reach_step(builder: _Builder, step: Step, in_place: list[str], q_seed, gras
     for grasp in candidates[:1 + _MAX_OTHER_GRASPS]:
         result = builder.paths(step, grasp, in_place, q_seed, measure=not failures)
         if isinstance(result, _Paths):
+            if builder.last_resort(grasp):
+                regular = next((f.unfitted for f in failures
+                                if f.unfitted is not None and not builder.last_resort(f.unfitted)), None)
+                result = replace(result, unfitted=regular)
             return result
         failures.append(result)
     unfitted = next((f.unfitted for f in failures if f.unfitted is not None), None)
@@ -741,14 +910,25 @@ def _reach_step(builder: _Builder, step: Step, in_place: list[str], q_seed, gras
 
 
 def _alternatives(builder: _Builder, step: Step, grasps, in_place: Sequence[str]) -> list[Grasp]:
-    """The grasps to try for `step`: its own, then every other of `grasps` (a
-    :data:`GraspSource` or None), those facing away from the arm first (:func:`_facing`), a
-    last-resort hand's after every other hand's."""
-    candidates = [step.grasp] if step.grasp is not None else []
+    """The grasps to try for `step`: the regular hands' before the last-resort hands' (as the
+    grasp source splits them, :meth:`glare.cell.grasps.Holder._in_turn`), in each its own
+    first, then every other of `grasps` (a :data:`GraspSource` or None), those facing away
+    from the arm first (:func:`_facing`).
+
+    The step's own grasp was chosen in the planner's order; in this state (after the
+    optimiser or a reorder moved the step) a regular hand may hold the part where the
+    planner needed a last-resort one, and then it goes first: it needs no tool changes."""
+    own = [step.grasp] if step.grasp is not None else []
+    others = []
     if grasps is not None:
-        others = [g for g in grasps(step, in_place) if not any(g is c or g == c for c in candidates)]
-        candidates += sorted(others, key=lambda g: (bool(getattr(builder.plan.hand(g.tool), "last_resort", False)),
-                                                    -_facing(builder.arm.shoulder, g)))
+        others = [g for g in grasps(step, in_place) if not any(g is c or g == c for c in own)]
+    split = getattr(grasps, "in_turn", None)
+    groups = split(own + others) if split is not None else (own + others, [])
+    candidates = []
+    for group in groups:
+        mine = [g for g in group if any(g is c for c in own)]
+        candidates += mine + sorted((g for g in group if not any(g is c for c in own)),
+                                    key=lambda g: -_facing(builder.arm.shoulder, g))
     # A hand that meets the fixture or the table on its way in or at the grasp meets it in any
     # arm configuration (a pad under a wheel resting on the fixture): such grasps spend none of
     # the tries. Where every grasp does, they stay, and the first says why the step fails.
@@ -856,7 +1036,7 @@ def _reordered(plan: Plan, assembly: Assembly, steps: list[Step], chosen: dict, 
         better = None
         for pos, step in enumerate(steps):
             failure = chosen[step.part]
-            if not isinstance(failure, _Failure) or (failure.blocker is None and not other_grasps):
+            if not isinstance(failure, _Failure) or failure.cell or (failure.blocker is None and not other_grasps):
                 continue
             for candidate in _reorders(plan, steps, pos, failure, boxes):
                 if len(tried) > _REORDER_TRIES:

@@ -235,8 +235,10 @@ class PlanningPool:
 class _Planner:
     def __init__(self, assembly, relations, *, tolerances, interference, n_directions, n_samples, seed, up,
                  max_candidates, progress, fallback=True, groups=False, world=None, cell=None, holder=None,
-                 workers=1, pool=None, memo=None):
+                 workers=1, pool=None, memo=None, fixture_top=None):
         self.workers = workers
+        #: (lo (2,), hi (2,), z) of the cell's fixture top, or None without a cell
+        self.fixture_top = fixture_top
         self.pool = pool
         self.fallback = fallback
         self.groups = groups
@@ -386,6 +388,17 @@ class _Planner:
         held_s = 0.0
         for d in candidates:
             sweep = self.world.sweep(part, d, state, stop_at_first=True)
+            if sweep.free and self._into_fixture(part, d, sweep.distance):
+                # In a cell the assembly stands on its fixture: a removal that drives the part
+                # into it waits, as one no hand holds does, for another direction once its
+                # neighbours have gone, and is a round's last resort (with no grasp).
+                if result.ungrasped is None:
+                    from ..cell.grasps import Hold
+
+                    result.ungrasped = (d, sweep.distance, Hold(None, "no grasp: its removal drives it into the "
+                                                                      "cell's fixture"))
+                result.tried.append((d, ()))
+                continue
             if sweep.free and self.holder is not None:
                 # Free for the part; the hand must be clear too. A direction no hand can hold
                 # is blocked by what the hand hit, so the part waits until that is gone.
@@ -411,6 +424,18 @@ class _Planner:
         result.depends = frozenset(depends)
         self.cache[(part, mode)] = result
         return result
+
+    def _into_fixture(self, part: str, d: np.ndarray, distance: float) -> bool:
+        """Whether moving `part` by `distance` along `d` takes it below the cell's fixture top
+        (by more than the contact tolerance) over the fixture."""
+        if self.fixture_top is None or d[2] >= 0.0:
+            return False
+        lo_xy, hi_xy, top = self.fixture_top
+        vertices = self.assembly.part(part).vertices + np.asarray(d, dtype=np.float64) * distance
+        below = vertices[vertices[:, 2] < top - self.world.contact]
+        if not len(below):
+            return False
+        return bool(np.all(below[:, :2].min(axis=0) < hi_xy) and np.all(below[:, :2].max(axis=0) > lo_xy))
 
     # -- the step ---------------------------------------------------------------------------
     def step(self, index, part, level, subgraph, outcome: _Try, rels: list[Relation], tried_before, gone) -> Step:
@@ -698,6 +723,7 @@ def plan(
     workers: int | None = None,
     pool: PlanningPool | None = None,
     memo: PlanMemo | None = None,
+    fixture_top: tuple | None = None,
     progress=None,
 ) -> Plan:
     """Plan the disassembly of `assembly` by translations (paper algorithms 1–3).
@@ -761,6 +787,12 @@ def plan(
         What an earlier plan of `assembly` with these `relations`, `tolerances`,
         `n_directions`, `n_samples` and `seed` found that does not depend on `up`
         (:func:`glare.run` plans twice with ``--up auto``); filled by the first plan.
+    fixture_top : (lo (2,), hi (2,), z) or None
+        With a robot cell (``glare plan --cell``): the xy box and height of the top of the
+        fixture the assembly stands on, assembly frame (+z up). A direction that takes a
+        part below it over the box is not taken while another part or direction can go
+        first; where none can, the part leaves that way with no grasp (the cell's task
+        says why). None: no fixture, as without a cell.
     progress : callable or None
         Called as ``progress(removed, total, part)`` after each removal.
 
@@ -798,7 +830,8 @@ def plan(
                        n_directions=int(n_directions), n_samples=int(n_samples), seed=seed, up=up,
                        max_candidates=int(max_candidates), progress=progress, fallback=bool(fallback),
                        groups=bool(groups), world=world, cell=cell, holder=holder,
-                       workers=resolve_workers(workers, len(assembly)), pool=pool, memo=memo)
+                       workers=resolve_workers(workers, len(assembly)), pool=pool, memo=memo,
+                       fixture_top=fixture_top)
     result = planner.run()
     if planner.holder is not None:
         from ..cell.grasps import plan_grasps
