@@ -118,3 +118,22 @@ def test_a_regular_hand_the_table_is_laid_out_for_beats_the_last_resort():
     del source.in_turn
     task, planned = build_task(plan, assembly, layout(), robot, grasps=source)
     assert planned.step("target").grasp.tool == "microcup"
+
+
+def test_with_a_cell_the_planner_takes_no_part_down_into_the_fixture():
+    """The beam's base plate (part 6) lies on the floor plane, threaded on two posts under two
+    caps. Planned without a cell it leaves first, downward, through where the cell's fixture
+    stands; with the cell it waits until the caps are off and leaves upward along the posts,
+    and the whole task is executable."""
+    import glare
+    from glare.cell.layout import default_layout
+
+    bare = glare.run("example:beam", glare.RunOptions(validate=False))
+    assert bare.final.step("6").direction[2] < -0.9
+    result = glare.run("example:beam", glare.RunOptions(cell=default_layout(), validate=False))
+    plate = result.final.step("6")
+    assert plate.direction[2] > 0.9
+    order = [s.part for s in result.final.steps]
+    assert order.index("6") > max(order.index("0"), order.index("1"))  # after the caps
+    assert result.task.executable and result.final.executable
+    assert not [s for s in result.final.steps if s.direction[2] < -0.5 and s.part != result.final.fixture]

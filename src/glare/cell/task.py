@@ -70,7 +70,10 @@ The plan's fixture part (``Plan.fixture``) stays clamped: its step has no motion
 marked reachable, "held by the fixture". With the layout's ``fixture_footprint`` the fixture
 stands under the points on the assembly's lowest plane of the parts that stay or are lifted
 off it (a part that slides off along the plane would still touch it at its removal's end),
-or under the whole bounds where there are none (:meth:`_Builder._stands_on`).
+or under the whole bounds where there are none (:meth:`_Builder._stands_on`). A removal that
+drives a part into it (or into the table) is refused as such: planned with the cell
+(:func:`glare.run`), the planner takes such a direction only where no other part or
+direction can go first.
 """
 
 from __future__ import annotations
@@ -408,8 +411,9 @@ class _Builder:
         from ..geometry.frames import frame
 
         axes = frame(d)
-        points = [self.assembly.part(p).vertices for p in step.parts] + [o.bounds / self.arm.scale for o in pieces]
-        vertices = np.vstack(points) @ axes.T
+        signs = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])
+        boxes = [np.where(signs, o.bounds[1], o.bounds[0]) / self.arm.scale for o in pieces]  # (8, 3) corners each
+        vertices = np.vstack([self.assembly.part(p).vertices for p in step.parts] + boxes) @ axes.T
         lo, hi = vertices.min(axis=0), vertices.max(axis=0)
         parts = [self.parts[p] for p in step.parts]
         moving = parts + list(pieces)
