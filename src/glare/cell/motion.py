@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import atexit
 import gc
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -127,7 +128,7 @@ def plan_transfer(start, goal, lower, upper, is_valid: Callable[[np.ndarray], bo
     OMPL searches checking edges at ``2.5 * resolution_rad`` (a check costs about a
     millisecond, so the search explores more), and every edge of the simplified path is then
     checked at `resolution_rad`; a path that fails that check is searched for again at the
-    fine resolution.
+    fine resolution, with other seeds, until two searches' time (``2 * timeout_s``) is spent.
 
     Parameters
     ----------
@@ -152,13 +153,21 @@ def plan_transfer(start, goal, lower, upper, is_valid: Callable[[np.ndarray], bo
     start, goal = np.asarray(start, dtype=np.float64), np.asarray(goal, dtype=np.float64)
     if _edge_valid(start, goal, is_valid, resolution_rad):
         return np.vstack([start, goal])
-    for search in (2.5 * resolution_rad, resolution_rad):
-        path = _search(start, goal, lower, upper, is_valid, timeout_s, search, seed)
+    # OMPL spaces its checks along an edge's length, the check here along its largest joint
+    # step: a path OMPL found clear may graze something between its checks. Searches with
+    # other seeds then go on at the fine resolution, within two searches' time in all.
+    deadline = time.perf_counter() + 2 * timeout_s
+    search, attempt = 2.5 * resolution_rad, 0
+    while True:
+        left = min(timeout_s, deadline - time.perf_counter())
+        if left <= 0:
+            return None
+        path = _search(start, goal, lower, upper, is_valid, left, search, seed + attempt)
         if path is None:
             return None
         if all(_edge_valid(p, q, is_valid, resolution_rad) for p, q in zip(path[:-1], path[1:], strict=True)):
             return path
-    return None
+        search, attempt = resolution_rad, attempt + 1
 
 
 def _search(start, goal, lower, upper, is_valid, timeout_s: float, resolution_rad: float, seed: int):
