@@ -5,7 +5,7 @@ import pytest
 import trimesh
 
 from glare.cell.grasps import Holder, grasp_candidates, hexagon, key_grasp, socket_grasp
-from glare.cell.tools import default_cell
+from glare.cell.tools import Cell, default_cell
 from glare.geometry.sweep import CollisionWorld
 from glare.model import Assembly, Grasp, Part, Plan, Step
 from glare.model.hand import ToolKind
@@ -489,7 +489,6 @@ def test_a_last_resort_hand_holds_only_what_no_other_hand_holds():
     from dataclasses import replace
 
     from glare import examples
-    from glare.cell.tools import Cell
 
     assembly = examples.load("peg_in_hole")
     cell = default_cell()
@@ -503,3 +502,25 @@ def test_a_last_resort_hand_holds_only_what_no_other_hand_holds():
     eager = Cell({**cell.hands, "microcup": replace(cell.hands["microcup"], last_resort=False)},
                  cell.density_kg_m3, cell.regrasp_s)
     assert Holder(assembly, eager, world).hold(["peg"], [0, 0, 1], assembly.names).grasp.tool == "microcup"
+
+
+def test_a_cup_on_a_ring_deep_in_its_bore_sits_where_its_holder_clears_the_wall():
+    """A ring 6-15 mm in radius at the bottom of a 15.2 mm bore, 20 mm deep. The micro cup's
+    3.5 mm disc seals anywhere on the ring, but at the ring's middle (the pole of
+    inaccessibility, 10.5 mm out) the corner of its 10 mm square holder stands 17.6 mm out,
+    in the bore's wall. Nearest the axis (7.8 mm out) the holder clears the wall by 0.3 mm."""
+    ring = trimesh.creation.annulus(r_min=6.0, r_max=15.0, height=5.0, sections=64)
+    ring.apply_translation((0, 0, 2.5))
+    housing = trimesh.creation.box((60.0, 60.0, 20.0))
+    housing.apply_translation((0, 0, 10.0))
+    bore = trimesh.creation.cylinder(radius=15.2, height=30.0, sections=64)
+    bore.apply_translation((0, 0, 15.0))
+    housing = housing.difference(bore, engine="manifold")
+    assembly = Assembly("t", (Part("ring", ring.vertices, ring.faces), Part("housing", housing.vertices,
+                                                                            housing.faces)))
+    cell = default_cell()
+    micro = Cell({"microcup": cell.hands["microcup"]}, cell.density_kg_m3, cell.regrasp_s)
+    held = Holder(assembly, micro, CollisionWorld(assembly)).hold(["ring"], [0, 0, 1], assembly.names)
+    assert held.grasp is not None, held.reason
+    off_axis = np.linalg.norm(held.grasp.contacts[0][:2])
+    assert 6.0 + 1.75 <= off_axis <= 15.2 - 5.0 * np.sqrt(2.0)

@@ -101,9 +101,10 @@ def test_axes_that_cannot_win_are_given_up_with_a_lower_bound(y_up):
 
 
 def test_a_bounded_stable_order_gives_up_only_where_it_needs_more_holds():
-    planned = glare.run("example:shaft_bearings", glare.RunOptions(up=(0.0, 0.0, 1.0), validate=False))
+    # Lying on its side (up +y), the shaft and its bearings need three holds.
+    planned = glare.run("example:shaft_bearings", glare.RunOptions(up=(0.0, 1.0, 0.0), validate=False))
     plan = planned.plan
-    checker = StabilityChecker(planned.assembly, planned.relations, up=(0.0, 0.0, 1.0), interfering=plan.interfering)
+    checker = StabilityChecker(planned.assembly, planned.relations, up=(0.0, 1.0, 0.0), interfering=plan.interfering)
     whole = stable_order(plan, checker)
     holds = sum(bool(s.hold) for s in whole.steps)
     assert holds >= 2

@@ -48,7 +48,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
-from shapely.ops import polylabel
+from shapely.ops import nearest_points, polylabel
 
 from ..geometry.sweep import CollisionWorld, ConvexPiece
 from ..model.assembly import Assembly, Part, SurfaceType
@@ -628,6 +628,14 @@ def _suction(part: Part, cup: SuctionCup, com: np.ndarray, up: np.ndarray):
         level = float(f.origin @ n)
         centres = [np.asarray(polylabel(p, tolerance=0.01 * radius).coords[0]) for p in polygons if p.area >= disc]
         centres.append(frame @ com)
+        # Where the disc cannot sit on the mass's foot (a ring's hole), also the nearest place it
+        # can: on a recessed ring (a bearing in its bore) the pole of inaccessibility puts the
+        # cup's holder against the bore's wall, and the lever is least there anyway. The 5 %
+        # keeps the point inside the true offset where buffer's chords cut the hole's circle.
+        seats = outline.buffer(-1.05 * radius)
+        if not seats.is_empty and not seats.contains(shapely.Point(centres[-1])):
+            near, _ = nearest_points(seats, shapely.Point(centres[-1]))
+            centres.append(np.array([near.x, near.y]))
         for c in centres:
             point = shapely.Point(c)
             if not outline.contains(point) or outline.boundary.distance(point) < radius:
