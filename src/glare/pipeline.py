@@ -471,7 +471,7 @@ def run(
 
     programmed = task = None
     if options.cell is not None:
-        from .cell.task import build_task
+        from .cell.placement import build_task_on_best_side
 
         report_progress(0, None, "reaching and timing")
         t0 = time.perf_counter()
@@ -479,8 +479,8 @@ def run(
         if grasp_candidates is None and holder is not None:
             grasp_candidates = _feasible_grasps(holder)
         robot = options.robot if options.robot is not None else _default_robot()
-        task, programmed = build_task(final, assembly, options.cell, robot, order=options.task_order,
-                                      grasps=grasp_candidates, timings=stages)
+        task, programmed = build_task_on_best_side(final, assembly, options.cell, robot, order=options.task_order,
+                                                   grasps=grasp_candidates, timings=stages)
         timings["task_s"] = time.perf_counter() - t0
         timings.update(stages)
         final = programmed

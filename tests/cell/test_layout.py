@@ -123,3 +123,35 @@ def test_missing_and_broken_files(tmp_path):
     (tmp_path / "bad.toml").write_text("[arm\n")
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_layout(tmp_path / "bad.toml")
+
+
+def test_sides_turn_the_whole_cell_about_the_bottom_centre():
+    layout = layout_from_dict({**_shipped(), "cell": {"frame": "bounds", "long_side": False}})
+    bounds = np.array([[0.0, -50.0, 0.0], [100.0, 50.0, 80.0]])
+    sides = layout.sides()
+    assert [s.turns for s in sides] == [0, 1, 2, 3] and sides[0] == layout
+    near = 50.0 + layout.arm_standoff  # from the bottom centre (50, 0, 0)
+    bases = [s.placed(bounds, "mm").arm.base for s in sides]
+    assert bases[0] == pytest.approx((50.0 - near, 0.0, 0.0))
+    assert bases[1] == pytest.approx((50.0, -near, 0.0))
+    assert bases[2] == pytest.approx((50.0 + near, 0.0, 0.0))
+    assert bases[3] == pytest.approx((50.0, near, 0.0))
+    far = sides[2].placed(bounds, "mm")
+    # Facing back at the assembly, the table on its left still (mirrored through the centre).
+    assert far.arm.base_pose[:3, 0] == pytest.approx([-1.0, 0.0, 0.0], abs=1e-12)
+    written = sides[0].placed(bounds, "mm")
+    assert far.putdown.position[:2] == pytest.approx((100.0 - written.putdown.position[0],
+                                                      -written.putdown.position[1]))
+    assert far.putdown.size == pytest.approx(written.putdown.size)
+    assert far.fixture == written.fixture  # under the assembly, whichever side the arm takes
+    assert far.turns == 0 and not far.choose_side  # placed: nothing left to turn
+    # In the assembly's frame there is no bounds to turn about: one side.
+    assert layout_from_dict({**_shipped(), "cell": {"frame": "assembly"}}).sides() == (
+        layout_from_dict({**_shipped(), "cell": {"frame": "assembly"}}),)
+
+
+def test_the_shipped_cell_chooses_the_side():
+    assert default_layout().choose_side
+    assert not layout_from_dict({**_shipped(), "cell": {"frame": "bounds"}}).choose_side
+    with pytest.raises(ConfigError, match="cell.choose_side must be true or false"):
+        layout_from_dict({**_shipped(), "cell": {"frame": "bounds", "choose_side": "yes"}}, "cell.toml")

@@ -140,6 +140,13 @@ class CellLayout:
     putdown_clearance : float
         With `arm_standoff`: how far behind the near side the table's edge towards the
         assembly stays.
+    turns : int
+        With frame ``bounds``: quarter turns (counter-clockwise seen from above) of the whole
+        cell about the vertical through the bounds' bottom centre, after `long_side`'s: 2
+        stands the arm on the far side (:meth:`sides`).
+    choose_side : bool
+        With frame ``bounds``: plan on whichever of the four sides (:meth:`sides`) lets the
+        arm do the most steps (:func:`glare.cell.placement.build_task_on_best_side`).
     units : str
         Unit of every position, size and gap here.
     source : str
@@ -157,6 +164,15 @@ class CellLayout:
     fixture_footprint: bool = False
     arm_standoff: float | None = None
     putdown_clearance: float = 0.0
+    turns: int = 0
+    choose_side: bool = False
+
+    def sides(self) -> tuple["CellLayout", ...]:
+        """With frame ``bounds``, the layout turned to face each of the assembly's four sides:
+        itself first, then ``turns`` one, two and three more quarter turns; else itself alone."""
+        if self.frame != "bounds":
+            return (self,)
+        return tuple(replace(self, turns=(self.turns + k) % 4) for k in range(4))
 
     def placed(self, bounds: np.ndarray, units: str, footprint: np.ndarray | None = None) -> "CellLayout":
         """The layout in an assembly's frame and units.
@@ -173,21 +189,22 @@ class CellLayout:
         """
         k = MM_PER_UNIT[self.units] / MM_PER_UNIT[units]
         origin = np.zeros(3)
-        turn = False
+        quarter = 0
         if self.frame == "bounds":
             bounds = np.asarray(bounds, dtype=np.float64)
             origin = np.array([(bounds[0, 0] + bounds[1, 0]) / 2, (bounds[0, 1] + bounds[1, 1]) / 2, bounds[0, 2]])
             extent = bounds[1] - bounds[0]
-            turn = self.long_side and extent[0] > extent[1]
+            quarter = (int(self.long_side and extent[0] > extent[1]) + self.turns) % 4
+        turn = quarter % 2 == 1
         shift = np.zeros(3)  # of the arm and the table, cell frame before the turn
         if self.frame == "bounds" and self.arm_standoff is not None:
             half_depth = (extent[1] if turn else extent[0]) / 2 / k
             shift[0] = -(half_depth + self.arm_standoff) - self.arm.base[0]
+        c, s_ = [(1, 0), (0, 1), (-1, 0), (0, -1)][quarter]
 
         def point(p):
             p = np.asarray(p, dtype=np.float64)
-            if turn:  # a quarter turn about +z: (x, y) -> (-y, x)
-                p = np.array([-p[1], p[0], p[2]])
+            p = np.array([c * p[0] - s_ * p[1], s_ * p[0] + c * p[1], p[2]])  # quarter turns about +z
             return tuple(float(x) for x in origin + k * p)
 
         def slab(s: Slab) -> Slab:
@@ -195,8 +212,7 @@ class CellLayout:
             return Slab(point(s.position), tuple(float(x) * k for x in size))
 
         rpy = self.arm.base_rpy_deg
-        if turn:
-            rpy = (rpy[0], rpy[1], rpy[2] + 90.0)
+        rpy = (rpy[0], rpy[1], rpy[2] + 90.0 * quarter)
         fixture = slab(self.fixture)
         if self.frame == "bounds" and self.fixture_within:
             fixture = Slab(fixture.position, (min(fixture.size[0], float(extent[0])),
@@ -222,7 +238,8 @@ class CellLayout:
         return replace(self, arm=replace(self.arm, base=point(np.asarray(self.arm.base) + shift), base_rpy_deg=rpy),
                        putdown=slab(putdown), fixture=fixture, gap=self.gap * k,
                        frame="assembly", units=units, long_side=False, fixture_within=False,
-                       fixture_footprint=False, arm_standoff=None, putdown_clearance=0.0)
+                       fixture_footprint=False, arm_standoff=None, putdown_clearance=0.0, turns=0,
+                       choose_side=False)
 
 
 def footprint(vertices: np.ndarray, floor: float, band: float) -> np.ndarray | None:
@@ -291,6 +308,9 @@ def layout_from_dict(data: dict, source: str = "") -> CellLayout:
     long_side = data.get("cell", {}).get("long_side", False)
     if not isinstance(long_side, bool):
         raise ConfigError(_where(source, f"cell.long_side must be true or false, got {long_side!r}"))
+    choose_side = data.get("cell", {}).get("choose_side", False)
+    if not isinstance(choose_side, bool):
+        raise ConfigError(_where(source, f"cell.choose_side must be true or false, got {choose_side!r}"))
     arm = _table(data, "arm", source)
     model = arm.get("model")
     if model not in ARM_MODELS:
@@ -330,7 +350,7 @@ def layout_from_dict(data: dict, source: str = "") -> CellLayout:
                      _numbers(fixture, "size", "fixture.", source, positive=True)),
         gap=float(gap), frame=frame, units=units, source=source, long_side=long_side, fixture_within=within,
         fixture_footprint=on_footprint, arm_standoff=None if standoff is None else float(standoff),
-        putdown_clearance=float(clearance),
+        putdown_clearance=float(clearance), choose_side=choose_side,
     )
 
 

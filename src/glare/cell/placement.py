@@ -1,0 +1,158 @@
+"""Which side of the assembly the arm stands on: the one from which it does the most steps.
+
+A cell written in the ``bounds`` frame (:mod:`glare.cell.layout`) stands the arm beside one
+side of the assembly's bounds, the long one by default. An assembly whose fasteners leave
+towards all four sides (a pump housing screwed shut from every face) has steps only the far
+side reaches: a key that must come in towards the arm from the far face, a hand pointing away
+from the arm on the near face so close that the wrist would fold into the base. With the cell
+file's ``[cell] choose_side = true``, :func:`build_task_on_best_side` rates each of the four
+sides (:meth:`~glare.cell.layout.CellLayout.sides`, the whole cell turned about the vertical
+through the bounds' bottom centre) by a quick reach check (:func:`reach_score`) where the
+task built on the written side is not executable; where another side rates higher, it builds
+the task there too and keeps it only where the full check (:func:`glare.cell.task.build_task`)
+finds strictly more steps reachable than on the written side. On a tie the written side
+stays, an executable task is never rebuilt, and a side that is kept says so in the plan's
+warnings.
+
+The quick check is inverse kinematics alone (no link collision, no path): a step counts when
+one of its grasps (its own, then the grasp planner's first few others) has joint solutions at
+its pre-grasp, at the grasp and at the end of its removal. Reaching those three poses is
+necessary for the full check, so a side the full check prefers is rarely rated lower; the
+full check decides.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+
+from ..model.assembly import Assembly
+from ..model.plan import Plan
+from ..model.task import Task, TaskOrder
+from ..optimization.robot import Robot
+from ..tolerances import mm_per_unit
+from .arm import Arm, flange_pose
+from .layout import CellLayout
+from .task import GraspSource, TaskOptions, build_task, removal_offset
+
+__all__ = ["reach_score", "build_task_on_best_side"]
+
+#: The grasp planner's other grasps a step tries in the quick check when its own fails (the
+#: full check tries more; a few tell a side that reaches the part from one that does not).
+_QUICK_ALTERNATIVES = 4
+#: Random IK restarts per pose in the quick check (the full check's first solve takes 16).
+_QUICK_RESTARTS = 8
+
+
+def reach_score(layout: CellLayout, plan: Plan, assembly: Assembly, robot: Robot,
+                grasps: GraspSource | None = None, *, seed: int = 0) -> int:
+    """How many of `plan`'s steps the arm of `layout` reaches by IK alone (see the module).
+
+    Parameters
+    ----------
+    layout : CellLayout
+        As read from the cell file; placed here against the assembly's bounds.
+    plan : Plan
+        Steps with grasps, in disassembly order; the fixture's step does not count.
+    assembly : Assembly
+    robot : Robot
+        For the approach standoff (``approach_distance``).
+    grasps : GraspSource or None
+        The other grasps of a step whose own the arm does not reach; None: its own only.
+    seed : int
+        Seeds IK's random restarts.
+
+    Returns
+    -------
+    int
+        Steps with a grasp whose pre-grasp, grasp and removal end have joint solutions.
+    """
+    placed = layout.placed(assembly.bounds, assembly.units)
+    arm = Arm(placed.arm, assembly.units)
+    standoff = robot.approach_distance * mm_per_unit(robot.units) / mm_per_unit(assembly.units)
+    removed: set[str] = set()
+    count = 0
+    for step in plan.steps:
+        if step.part == plan.fixture:
+            continue
+        in_place = [p for p in assembly.names if p not in removed]
+        removed.update(step.parts)
+        tried = [step.grasp] if step.grasp is not None else []
+        reached = any(_reaches(arm, plan, step, g, standoff, seed) for g in tried)
+        if not reached and grasps is not None:
+            others = [g for g in grasps(step, in_place)
+                      if not any(g is t or g == t for t in tried)][:_QUICK_ALTERNATIVES]
+            reached = any(_reaches(arm, plan, step, g, standoff, seed) for g in others)
+        count += reached
+    return count
+
+
+def _reaches(arm: Arm, plan: Plan, step, grasp, standoff: float, seed: int) -> bool:
+    """Whether `arm` has joint solutions at `grasp`'s pre-grasp, grasp and removal end."""
+    try:
+        hand = plan.hand(grasp.tool)
+    except KeyError:
+        return False
+    pose = np.asarray(grasp.pose, dtype=np.float64)
+    pre, end = pose.copy(), pose.copy()
+    pre[:3, 3] -= np.asarray(grasp.approach) * standoff
+    end[:3, 3] += removal_offset(step) + np.asarray(step.direction, dtype=np.float64) * standoff
+    q = None
+    for tcp in (pre, pose, end):
+        result = arm.ik(flange_pose(tcp, hand), [] if q is None else [q], n_random=_QUICK_RESTARTS, seed=seed,
+                        measure=False)
+        if not result.ok:
+            return False
+        q = result.q
+    return True
+
+
+def _side_name(layout: CellLayout, assembly: Assembly) -> str:
+    """Where the arm of `layout` stands: "the -x side" and so on, in the assembly's frame."""
+    placed = layout.placed(assembly.bounds, assembly.units)
+    centre = (np.asarray(assembly.bounds[0]) + np.asarray(assembly.bounds[1])) / 2
+    offset = np.asarray(placed.arm.base)[:2] - centre[:2]
+    axis = int(np.argmax(np.abs(offset)))
+    return f"the {'+' if offset[axis] > 0 else '-'}{'xy'[axis]} side"
+
+
+def build_task_on_best_side(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot, *,
+                            order: TaskOrder | str = TaskOrder.ASSEMBLY, grasps: GraspSource | None = None,
+                            options: TaskOptions = TaskOptions(),
+                            timings: dict | None = None) -> tuple[Task, Plan]:
+    """:func:`glare.cell.task.build_task` on the side of the assembly from which the arm does
+    the most steps, where `layout` asks for it (``choose_side``; see the module).
+
+    Parameters and return value are :func:`~glare.cell.task.build_task`'s. `timings` gains
+    ``side_s`` (the quick checks); ``reach_s``, ``transfer_s`` and ``timing_s`` add up over
+    every side built.
+    """
+    timings = {} if timings is None else timings
+    written = replace(layout, choose_side=False)
+    task, programmed = build_task(plan, assembly, written, robot, order=order, grasps=grasps, options=options,
+                                  timings=timings)
+    if not layout.choose_side or layout.frame != "bounds" or task.executable:
+        return task, programmed  # every step done where the file stands the arm: no side does more
+    t0 = time.perf_counter()
+    sides = written.sides()
+    scores = [reach_score(side, plan, assembly, robot, grasps, seed=options.seed) for side in sides]
+    timings["side_s"] = time.perf_counter() - t0
+    best = int(np.argmax(scores))  # the first of the highest: the written side on a tie
+    if best == 0:
+        return task, programmed
+    stages: dict[str, float] = {}
+    other, other_plan = build_task(plan, assembly, sides[best], robot, order=order, grasps=grasps,
+                                   options=options, timings=stages)
+    for key, seconds in stages.items():
+        timings[key] = timings.get(key, 0.0) + seconds
+    reachable = sum(s.reachable for s in task.steps)
+    reachable_there = sum(s.reachable for s in other.steps)
+    if reachable_there <= reachable:
+        return task, programmed
+    note = (f"cell: the arm stands on {_side_name(sides[best], assembly)} of the assembly, where it does "
+            f"{reachable_there} of {len(other.steps)} steps; on {_side_name(written, assembly)}, as the cell file "
+            f"writes it, {reachable}")
+    return other, replace(other_plan, warnings=tuple(other_plan.warnings) + (note,))
