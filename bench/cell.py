@@ -9,7 +9,8 @@ motions take, and does MuJoCo replay the program cleanly?
 Each assembly is planned by ``glare.run(..., RunOptions(cell=default_layout(), optimize=True, groups=True))``
 (as ``glare plan --cell`` plans: group moves on) with the
 shipped cell file (``glare/optimization/robot.toml``: a Panda 450 mm beside the bottom centre
-of the assembly's bounds, facing its long side, the put-down table to its left), which plans grasps, optimises the
+of the assembly's bounds, facing its long side, the put-down table to its left; where that side leaves steps
+undone, the side of the four from which the arm does most, ``choose_side``), which plans grasps, optimises the
 order on the table model, checks every step's reach and builds the assembly task; then
 ``glare.verify.physics.replay`` replays the task in MuJoCo. Per assembly: steps reachable,
 executable end to end, the trajectories' robot time against the optimiser's table estimate

@@ -13,6 +13,11 @@ turns either into coordinates of one assembly, in its units.
 The assembly's +z is up: the arm's base, the put-down table and the fixture stand on planes
 normal to it.
 
+In the ``bounds`` frame the whole cell may stand turned about the vertical through the
+bottom centre in quarter turns (``turns``; :meth:`CellLayout.sides` gives all four), so the
+arm faces another side of the assembly; ``[cell] choose_side`` lets the task take the side
+from which the arm does most steps (:mod:`glare.cell.placement`).
+
 Examples
 --------
 >>> layout = default_layout()
