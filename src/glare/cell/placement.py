@@ -16,8 +16,9 @@ warnings.
 
 The quick check is inverse kinematics alone (no link collision, no path): a step counts when
 one of its grasps (its own, then the grasp planner's first few others) has joint solutions at
-its pre-grasp, at the grasp and at the end of its removal. Reaching those three poses is
-necessary for the full check, so a side the full check prefers is rarely rated lower; the
+its pre-grasp and at the grasp. Reaching those two poses is necessary for the full check
+(where a removal ends, a standoff clear of what is in place, needs the exact distances of the
+full check), so a side the full check prefers is rarely rated lower; the
 full check decides.
 """
 
@@ -35,7 +36,7 @@ from ..optimization.robot import Robot
 from ..tolerances import mm_per_unit
 from .arm import Arm, flange_pose
 from .layout import CellLayout
-from .task import GraspSource, TaskOptions, build_task, removal_offset
+from .task import GraspSource, TaskOptions, build_task
 
 __all__ = ["reach_score", "build_task_on_best_side"]
 
@@ -67,7 +68,7 @@ def reach_score(layout: CellLayout, plan: Plan, assembly: Assembly, robot: Robot
     Returns
     -------
     int
-        Steps with a grasp whose pre-grasp, grasp and removal end have joint solutions.
+        Steps with a grasp whose pre-grasp and grasp have joint solutions.
     """
     placed = layout.placed(assembly.bounds, assembly.units)
     arm = Arm(placed.arm, assembly.units)
@@ -80,27 +81,26 @@ def reach_score(layout: CellLayout, plan: Plan, assembly: Assembly, robot: Robot
         in_place = [p for p in assembly.names if p not in removed]
         removed.update(step.parts)
         tried = [step.grasp] if step.grasp is not None else []
-        reached = any(_reaches(arm, plan, step, g, standoff, seed) for g in tried)
+        reached = any(_reaches(arm, plan, g, standoff, seed) for g in tried)
         if not reached and grasps is not None:
             others = [g for g in grasps(step, in_place)
                       if not any(g is t or g == t for t in tried)][:_QUICK_ALTERNATIVES]
-            reached = any(_reaches(arm, plan, step, g, standoff, seed) for g in others)
+            reached = any(_reaches(arm, plan, g, standoff, seed) for g in others)
         count += reached
     return count
 
 
-def _reaches(arm: Arm, plan: Plan, step, grasp, standoff: float, seed: int) -> bool:
-    """Whether `arm` has joint solutions at `grasp`'s pre-grasp, grasp and removal end."""
+def _reaches(arm: Arm, plan: Plan, grasp, standoff: float, seed: int) -> bool:
+    """Whether `arm` has joint solutions at `grasp`'s pre-grasp and grasp."""
     try:
         hand = plan.hand(grasp.tool)
     except KeyError:
         return False
     pose = np.asarray(grasp.pose, dtype=np.float64)
-    pre, end = pose.copy(), pose.copy()
+    pre = pose.copy()
     pre[:3, 3] -= np.asarray(grasp.approach) * standoff
-    end[:3, 3] += removal_offset(step) + np.asarray(step.direction, dtype=np.float64) * standoff
     q = None
-    for tcp in (pre, pose, end):
+    for tcp in (pre, pose):
         result = arm.ik(flange_pose(tcp, hand), [] if q is None else [q], n_random=_QUICK_RESTARTS, seed=seed,
                         measure=False)
         if not result.ok:
