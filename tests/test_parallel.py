@@ -19,8 +19,10 @@ from glare import parallel
 from glare.errors import InputError, WorkerError
 from glare.generate import generate_assembly
 from glare.io.plan_json import plan_to_dict
+from glare.io.relations_json import relations_to_dict
 from glare.parallel import WorkerPool, resolve_workers
 from glare.pipeline import RunOptions, run
+from glare.relations import extract_relations
 from glare.verify import validate
 
 
@@ -71,6 +73,16 @@ def test_generated_plan_and_verdicts_equal_for_one_and_two_workers(bolted, pool_
     assert _without_timings(two.plan) == _without_timings(serial.plan)
     assert _without_timings(two.final) == _without_timings(serial.final)
     assert _report(two.validation) == _report(serial.validation)
+
+
+def test_extracted_relations_equal_for_one_and_two_workers(bolted, pool_calls):
+    assembly, _ = bolted
+    serial = extract_relations(assembly, workers=1)
+    assert pool_calls == []
+    two = extract_relations(assembly, workers=2)
+    assert {("relation extraction", "cues"), ("relation extraction", "match")} <= {c[:2] for c in pool_calls}
+    assert len(serial) > 20 and serial.threaded
+    assert relations_to_dict(two) == relations_to_dict(serial)
 
 
 def test_a_wrong_plan_gets_the_same_failures_from_two_workers(bolted):

@@ -350,7 +350,7 @@ def run(
     workers = resolve_workers(options.workers, len(assembly))
 
     t0 = time.perf_counter()
-    model, computed, patched = _relations(relations, full, assembly, exclude, tolerances, report_progress)
+    model, computed, patched = _relations(relations, full, assembly, exclude, tolerances, report_progress, workers)
     timings["relations_s"] = time.perf_counter() - t0
 
     auto = isinstance(up, str)
@@ -591,7 +591,7 @@ def _quiet(done: int, total: int | None, label: str) -> None:
 
 
 def _relations(relations, full: Assembly, assembly: Assembly, exclude: Sequence[str], tolerances: Tolerances,
-               progress) -> tuple[RelationalModel | None, bool, dict | None]:
+               progress, workers: int = 1) -> tuple[RelationalModel | None, bool, dict | None]:
     """(the planner's relations, whether they were computed here, and the parts without faces
     as the extraction segmented them, by name, or None)."""
     from .model.relation import RelationalModel
@@ -625,4 +625,4 @@ def _relations(relations, full: Assembly, assembly: Assembly, exclude: Sequence[
     # Segmented once: the grasps of a part without faces start from the same patches.
     patched = with_patches(assembly)
     segmented = {new.name: new for old, new in zip(assembly.parts, patched.parts) if new is not old}
-    return extract_relations(patched, tolerances=tolerances), True, segmented
+    return extract_relations(patched, tolerances=tolerances, workers=workers), True, segmented

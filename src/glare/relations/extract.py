@@ -21,6 +21,7 @@ import numpy as np
 
 from ..model.assembly import Assembly
 from ..model.relation import RelationalModel, RelationType
+from ..parallel import WorkerPool, resolve_workers
 from ..tolerances import TOLERANCES, Tolerances
 from .brep import face_table, match_pair
 from .candidates import candidate_pairs, part_tolerances
@@ -42,7 +43,7 @@ def with_patches(assembly: Assembly) -> Assembly:
 
 
 def extract_relations(assembly: Assembly, *, tolerances: Tolerances = TOLERANCES, threaded=(),
-                      detect_threads: bool = True) -> RelationalModel:
+                      detect_threads: bool = True, workers: int | None = 1) -> RelationalModel:
     """Congruent, concentric and screwed relations of an assembly, from its geometry.
 
     Parameters
@@ -62,6 +63,10 @@ def extract_relations(assembly: Assembly, *, tolerances: Tolerances = TOLERANCES
         names at ISO metric diameters; their screwed relations carry a lower confidence
         and say which cue decided (``evidence``). (A shaft modelled wider than its hole by
         more than any fit is screwed either way, with confidence 0.6.)
+    workers : int or None
+        Processes that match the candidate pairs (:func:`glare.parallel.resolve_workers`;
+        None for ``GLARE_WORKERS`` or every core): the relations are the same, in the
+        same order, for any number.
 
     Returns
     -------
@@ -94,38 +99,92 @@ def extract_relations(assembly: Assembly, *, tolerances: Tolerances = TOLERANCES
     assembly = with_patches(assembly)
     parts = assembly.parts
     threads = {name: 1.0 for name in threaded}
-    # Thread cues (thread faces, fasteners by shape), once per part: each pair's thread cue asks for them.
-    shapes = {p.name: part_cues(p, tolerances) for p in parts} if detect_threads else {}
-    detected = set(detect_threaded(parts, tolerances, shapes)) - set(threads) if detect_threads else set()
     margins = part_tolerances(parts, tolerances)
     pairs = candidate_pairs(parts, margins, extra=tolerances.fit_clearance)
     log.debug("%s: %d candidate pairs of %d parts", assembly.name, len(pairs), len(parts))
-    tables: dict[int, object] = {}
-
-    def table(k: int):
-        if k not in tables:
-            tables[k] = face_table(parts[k])
-        return tables[k]
-
-    bounds = np.array([p.bounds for p in parts]).reshape(-1, 2, 3)  # (n, 2, 3) lo, hi per part
-
-    def neighbours(i: int, j: int):
-        # The parts, other than the pair, whose boxes meet a box: those that could lie
-        # between two of the pair's faces.
-        def find(lo, hi):
-            hit = np.nonzero(np.all(bounds[:, 0] <= hi, axis=1) & np.all(bounds[:, 1] >= lo, axis=1))[0]
-            return [table(int(k)) for k in hit if k != i and k != j]
-        return find
-
-    relations = []
-    for i, j in pairs:
-        a, b = parts[i], parts[j]
-        relations.extend(match_pair(
-            a, b, table(i), table(j), float(margins[i] + margins[j]), tolerances,
-            (threads.get(a.name, 0.0), threads.get(b.name, 0.0)), neighbours=neighbours(i, j),
-            shapes=shapes, detect_threads=detect_threads,
-        ))
+    work = _Extraction(parts, margins, tolerances, threads, detect_threads)
+    workers = min(resolve_workers(workers, len(parts)), max(1, len(pairs)))
+    if workers > 1:
+        with WorkerPool(work, workers, stage="relation extraction") as pool:
+            if detect_threads:
+                # Thread cues (thread faces, fasteners by shape), once per part: each pair's
+                # thread cue asks for them; a part's cues are found by the worker that first
+                # matches its pairs.
+                owner = _owners(pairs, len(parts), workers)
+                cues = pool.map("cues", [(k,) for k in range(len(parts))], keys=owner)
+                work.shapes = {p.name: c for p, c in zip(parts, cues)}
+                pool.broadcast("set_shapes", work.shapes)
+            # Contiguous runs of the sorted pairs, so that a worker matches most of a part's
+            # pairs and builds its face table once.
+            keys = [k * workers // len(pairs) for k in range(len(pairs))]
+            found = pool.map("match", [(i, j) for i, j in pairs], keys=keys)
+    else:
+        if detect_threads:
+            work.shapes = {p.name: work.cues(k) for k, p in enumerate(parts)}
+        found = [work.match(i, j) for i, j in pairs]
+    relations = [r for pair in found for r in pair]
+    detected = set(detect_threaded(parts, tolerances, work.shapes)) - set(threads) if detect_threads else set()
     # A screwed relation found from thread-like interference alone makes its shaft's part threaded.
     interfering = {r.parts[0] for r in relations if r.type is RelationType.SCREWED}
     return RelationalModel(tuple(relations), frozenset(threads) | detected | interfering, tolerances, assembly.units)
 
+
+def _owners(pairs, n: int, workers: int) -> list[int]:
+    """The worker of each part: the one whose contiguous run of `pairs` first names it."""
+    owner = [k * workers // max(n, 1) for k in range(n)]
+    seen = set()
+    for k, (i, j) in enumerate(pairs):
+        for part in (i, j):
+            if part not in seen:
+                seen.add(part)
+                owner[part] = k * workers // len(pairs)
+    return owner
+
+
+class _Extraction:
+    """One assembly's relation matching, pair by pair (in one process or in each worker).
+
+    Face tables are built on first use and kept; the thread cues (:attr:`shapes`, part
+    name -> PartCues) are set before the first pair is matched."""
+
+    def __init__(self, parts, margins: np.ndarray, tolerances: Tolerances, threads: dict[str, float],
+                 detect_threads: bool) -> None:
+        self.parts = parts
+        self.margins = margins
+        self.tolerances = tolerances
+        self.threads = threads
+        self.detect_threads = detect_threads
+        self.shapes: dict = {}
+        self.tables: dict[int, object] = {}
+        self.bounds = np.array([p.bounds for p in parts]).reshape(-1, 2, 3)  # (n, 2, 3) lo, hi per part
+
+    def table(self, k: int):
+        if k not in self.tables:
+            self.tables[k] = face_table(self.parts[k])
+        return self.tables[k]
+
+    def cues(self, k: int):
+        """:func:`~glare.relations.fasteners.part_cues` of part `k`."""
+        return part_cues(self.parts[k], self.tolerances)
+
+    def set_shapes(self, shapes: dict) -> None:
+        self.shapes = shapes
+
+    def neighbours(self, i: int, j: int):
+        """``find(lo, hi)``: the face tables of the parts, other than the pair, whose boxes
+        meet the box: those that could lie between two of the pair's faces."""
+        bounds = self.bounds
+
+        def find(lo, hi):
+            hit = np.nonzero(np.all(bounds[:, 0] <= hi, axis=1) & np.all(bounds[:, 1] >= lo, axis=1))[0]
+            return [self.table(int(k)) for k in hit if k != i and k != j]
+        return find
+
+    def match(self, i: int, j: int) -> list:
+        """The relations of the candidate pair ``(i, j)``."""
+        a, b = self.parts[i], self.parts[j]
+        return match_pair(
+            a, b, self.table(i), self.table(j), float(self.margins[i] + self.margins[j]), self.tolerances,
+            (self.threads.get(a.name, 0.0), self.threads.get(b.name, 0.0)), neighbours=self.neighbours(i, j),
+            shapes=self.shapes, detect_threads=self.detect_threads,
+        )
