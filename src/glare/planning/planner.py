@@ -151,8 +151,9 @@ def _supports(relations: list[Relation], up: np.ndarray | None) -> set[str]:
 class PlanMemo:
     """What the plans of one assembly under one relational model, tolerances, lattice and
     seed share whatever their `up` (:func:`glare.run` plans twice with ``--up auto``): each
-    part's ray samples, face directions and box volume, and the relative spaces and
-    connection costs per set of relations. Empty until the first plan fills it."""
+    part's ray samples, face directions and box volume, the relative spaces and connection
+    costs per set of relations, and the deep overlaps at rest per set of interfering pairs
+    (exact volumes: a second of the 300-part plan). Empty until the first plan fills it."""
 
     def __init__(self) -> None:
         self.key: tuple | None = None
@@ -161,6 +162,7 @@ class PlanMemo:
         self.own_directions: dict = {}
         self.costs: dict = {}
         self.spaces: dict = {}
+        self.deep: dict = {}
 
 
 class PlanningPool:
@@ -279,6 +281,7 @@ class _Planner:
         self.samples, self.volume, self.own_directions = memo.samples, memo.volume, memo.own_directions
         self.costs: dict[tuple[str, frozenset], int] = memo.costs
         self.spaces: dict[tuple[str, tuple], RelativeSpace] = memo.spaces
+        self.deep: dict[frozenset, list] = memo.deep
         self.cache: dict[tuple[str, str], _Try] = {}
         self.cos_angle = np.cos(np.radians(tolerances.angle_deg))
         self.holder = holder
@@ -587,7 +590,10 @@ class _Planner:
             level += 1
         unremoved = [self._unremoved(p, state) for p in sorted(state)]
         t0 = time.perf_counter()
-        deep = deep_overlaps(self.assembly, pairs=[tuple(p) for p in self.world.interfering])
+        interfering = frozenset(self.world.interfering)
+        if interfering not in self.deep:
+            self.deep[interfering] = deep_overlaps(self.assembly, pairs=[tuple(p) for p in self.world.interfering])
+        deep = self.deep[interfering]
         self.times["collision_s"] += time.perf_counter() - t0
         warnings = list(self.assembly.warnings) + self.notes + [o.message(self.assembly.units) for o in deep]
         measured = {o.parts for o in deep}
