@@ -1,7 +1,7 @@
 """--workers: the plan and the validator's verdicts are the same for one process and for two.
 
-The parallel stages (the planner's tries of one round, the up axes of ``--up auto``, the
-validator's steps) run in forked workers; these tests check that the workers really ran and
+The parallel stages (relation extraction's candidate pairs, the planner's tries of one
+round, the up axes of ``--up auto``, the validator's steps) run in forked workers; these tests check that the workers really ran and
 that nothing of the result (timings aside) depends on it, on a generated assembly of a few
 dozen parts and on a built-in example.
 """
@@ -30,14 +30,14 @@ from glare.verify import validate
 def pool_calls(monkeypatch):
     """The work handed to pools: ``[(stage, method, tasks)]``."""
     calls = []
-    real = WorkerPool.map
+    real = WorkerPool.submit
 
     def counted(self, method, tasks, keys=None):
         tasks = list(tasks)
         calls.append((self.stage, method, len(tasks)))
         return real(self, method, tasks, keys)
 
-    monkeypatch.setattr(WorkerPool, "map", counted)
+    monkeypatch.setattr(WorkerPool, "submit", counted)
     return calls
 
 
@@ -80,7 +80,7 @@ def test_extracted_relations_equal_for_one_and_two_workers(bolted, pool_calls):
     serial = extract_relations(assembly, workers=1)
     assert pool_calls == []
     two = extract_relations(assembly, workers=2)
-    assert {("relation extraction", "cues"), ("relation extraction", "match")} <= {c[:2] for c in pool_calls}
+    assert ("relation extraction", "match") in {c[:2] for c in pool_calls}
     assert len(serial) > 20 and serial.threaded
     assert relations_to_dict(two) == relations_to_dict(serial)
 
@@ -98,7 +98,8 @@ def test_a_wrong_plan_gets_the_same_failures_from_two_workers(bolted):
 def test_example_plan_equal_for_one_and_two_workers(pool_calls):
     serial = run("example:bolted_plate", RunOptions(up="auto", workers=1))
     two = run("example:bolted_plate", RunOptions(up="auto", workers=2))
-    assert {"_trial", "_nudges"} <= {method for _, method, _ in pool_calls}
+    assert {"_trial", "_nudges", "match"} <= {method for _, method, _ in pool_calls}
+    assert relations_to_dict(two.relations) == relations_to_dict(serial.relations)
     assert two.up_choice == serial.up_choice
     assert _without_timings(two.final) == _without_timings(serial.final)
     assert _report(two.validation) == _report(serial.validation)

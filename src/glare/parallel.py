@@ -127,18 +127,32 @@ class WorkerPool:
 
         `keys` (one whole number per task) send tasks of the same key to the same worker;
         None spreads them in turn."""
+        return self.collect(self.submit(method, tasks, keys))
+
+    def submit(self, method: str, tasks: Sequence[Sequence], keys: Sequence[int] | None = None) -> tuple:
+        """Hand the tasks of :meth:`map` to the workers and return at once, so that the caller
+        works meanwhile; :meth:`collect` of what this returns waits for the results. Nothing
+        else may be handed to the pool in between."""
         tasks = [tuple(t) for t in tasks]
         keys = range(len(tasks)) if keys is None else keys
         where = [int(k) % self.workers for k in keys]
         batches = [[i for i, w in enumerate(where) if w == k] for k in range(self.workers)]
-        out: list = [None] * len(tasks)
+        busy = []
         try:
-            busy = []
             for k, batch in enumerate(batches):
                 if batch:
                     self._conns[k].send((method, [tasks[i] for i in batch]))
                     busy.append(k)
-            failure = None
+        except (EOFError, OSError, BrokenPipeError) as exc:
+            self._died(exc)
+        return len(tasks), batches, busy
+
+    def collect(self, submitted: tuple) -> list:
+        """The results of the tasks :meth:`submit` handed out, in task order."""
+        count, batches, busy = submitted
+        out: list = [None] * count
+        failure = None
+        try:
             for k in busy:
                 reply = self._conns[k].recv()
                 if reply[0] == "ok":
@@ -147,14 +161,17 @@ class WorkerPool:
                 elif failure is None:
                     failure = reply
         except (EOFError, OSError, BrokenPipeError) as exc:
-            self.close()
-            raise WorkerError(f"a worker process of {self.stage} died ({type(exc).__name__}); run again with "
-                              "--workers 1 (or GLARE_WORKERS=1), or with fewer workers if memory ran out") from None
+            self._died(exc)
         if failure is not None:
             exc = failure[1]
             exc.__cause__ = _RemoteTraceback(failure[2])
             raise exc
         return out
+
+    def _died(self, exc: BaseException):
+        self.close()
+        raise WorkerError(f"a worker process of {self.stage} died ({type(exc).__name__}); run again with "
+                          "--workers 1 (or GLARE_WORKERS=1), or with fewer workers if memory ran out") from None
 
     def broadcast(self, method: str, *args) -> None:
         """``target.method(*args)`` in every worker (state the next tasks need)."""

@@ -349,17 +349,24 @@ def run(
 
     workers = resolve_workers(options.workers, len(assembly))
 
-    t0 = time.perf_counter()
-    model, computed, patched = _relations(relations, full, assembly, exclude, tolerances, report_progress, workers)
-    timings["relations_s"] = time.perf_counter() - t0
-
     auto = isinstance(up, str)
-    world = None
-    if planner is None:
-        from .geometry.sweep import CollisionWorld
+    built: list = []
 
-        # One collision world for the planner and the stability check.
-        world = CollisionWorld(assembly, tolerances=tolerances, interference=options.interference, seed=seed)
+    def build_world() -> None:
+        if planner is None and not built:
+            from .geometry.sweep import CollisionWorld
+
+            # One collision world for the planner and the stability check.
+            built.append(CollisionWorld(assembly, tolerances=tolerances, interference=options.interference,
+                                        seed=seed))
+
+    t0 = time.perf_counter()
+    # The world is built while the workers extract the relations (it does not need them).
+    model, computed, patched = _relations(relations, full, assembly, exclude, tolerances, report_progress, workers,
+                                          build_world)
+    build_world()
+    world = built[0] if built else None
+    timings["relations_s"] = time.perf_counter() - t0 - (world.build_s if world is not None else 0.0)
     holder = None
     if grasps:
         from .cell.grasps import Holder
@@ -591,9 +598,10 @@ def _quiet(done: int, total: int | None, label: str) -> None:
 
 
 def _relations(relations, full: Assembly, assembly: Assembly, exclude: Sequence[str], tolerances: Tolerances,
-               progress, workers: int = 1) -> tuple[RelationalModel | None, bool, dict | None]:
+               progress, workers: int = 1, meanwhile=None) -> tuple[RelationalModel | None, bool, dict | None]:
     """(the planner's relations, whether they were computed here, and the parts without faces
-    as the extraction segmented them, by name, or None)."""
+    as the extraction segmented them, by name, or None); `meanwhile` as for
+    :func:`glare.extract_relations` (the caller calls it where the relations are not extracted)."""
     from .model.relation import RelationalModel
 
     if relations is None or isinstance(relations, RelationalModel):
@@ -625,4 +633,4 @@ def _relations(relations, full: Assembly, assembly: Assembly, exclude: Sequence[
     # Segmented once: the grasps of a part without faces start from the same patches.
     patched = with_patches(assembly)
     segmented = {new.name: new for old, new in zip(assembly.parts, patched.parts) if new is not old}
-    return extract_relations(patched, tolerances=tolerances, workers=workers), True, segmented
+    return extract_relations(patched, tolerances=tolerances, workers=workers, meanwhile=meanwhile), True, segmented

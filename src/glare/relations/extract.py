@@ -15,6 +15,7 @@ axis offset, so every relation survives each part being displaced by its own cla
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -43,7 +44,8 @@ def with_patches(assembly: Assembly) -> Assembly:
 
 
 def extract_relations(assembly: Assembly, *, tolerances: Tolerances = TOLERANCES, threaded=(),
-                      detect_threads: bool = True, workers: int | None = 1) -> RelationalModel:
+                      detect_threads: bool = True, workers: int | None = 1,
+                      meanwhile: Callable[[], object] | None = None) -> RelationalModel:
     """Congruent, concentric and screwed relations of an assembly, from its geometry.
 
     Parameters
@@ -67,6 +69,10 @@ def extract_relations(assembly: Assembly, *, tolerances: Tolerances = TOLERANCES
         Processes that match the candidate pairs (:func:`glare.parallel.resolve_workers`;
         None for ``GLARE_WORKERS`` or every core): the relations are the same, in the
         same order, for any number.
+    meanwhile : callable, optional
+        Called once, with no arguments, in this process while the workers match the pairs
+        (after them with one worker): work of the caller's that does not need the relations
+        (:func:`glare.run` builds its collision world).
 
     Returns
     -------
@@ -106,46 +112,34 @@ def extract_relations(assembly: Assembly, *, tolerances: Tolerances = TOLERANCES
     workers = min(resolve_workers(workers, len(parts)), max(1, len(pairs)))
     if workers > 1:
         with WorkerPool(work, workers, stage="relation extraction") as pool:
-            if detect_threads:
-                # Thread cues (thread faces, fasteners by shape), once per part: each pair's
-                # thread cue asks for them; a part's cues are found by the worker that first
-                # matches its pairs.
-                owner = _owners(pairs, len(parts), workers)
-                cues = pool.map("cues", [(k,) for k in range(len(parts))], keys=owner)
-                work.shapes = {p.name: c for p, c in zip(parts, cues)}
-                pool.broadcast("set_shapes", work.shapes)
             # Contiguous runs of the sorted pairs, so that a worker matches most of a part's
-            # pairs and builds its face table once.
+            # pairs and finds its face table and thread cues once.
             keys = [k * workers // len(pairs) for k in range(len(pairs))]
-            found = pool.map("match", [(i, j) for i, j in pairs], keys=keys)
+            submitted = pool.submit("match", pairs, keys=keys)
+            if meanwhile is not None:
+                meanwhile()
+            found = pool.collect(submitted)
     else:
-        if detect_threads:
-            work.shapes = {p.name: work.cues(k) for k, p in enumerate(parts)}
         found = [work.match(i, j) for i, j in pairs]
-    relations = [r for pair in found for r in pair]
-    detected = set(detect_threaded(parts, tolerances, work.shapes)) - set(threads) if detect_threads else set()
+        if meanwhile is not None:
+            meanwhile()
+    relations = [r for pair, _ in found for r in pair]
+    for _, cues in found:
+        work.shapes.update(cues)
+    detected = set()
+    if detect_threads:
+        shapes = {p.name: work.cues(k) for k, p in enumerate(parts)}
+        detected = set(detect_threaded(parts, tolerances, shapes)) - set(threads)
     # A screwed relation found from thread-like interference alone makes its shaft's part threaded.
     interfering = {r.parts[0] for r in relations if r.type is RelationType.SCREWED}
     return RelationalModel(tuple(relations), frozenset(threads) | detected | interfering, tolerances, assembly.units)
 
 
-def _owners(pairs, n: int, workers: int) -> list[int]:
-    """The worker of each part: the one whose contiguous run of `pairs` first names it."""
-    owner = [k * workers // max(n, 1) for k in range(n)]
-    seen = set()
-    for k, (i, j) in enumerate(pairs):
-        for part in (i, j):
-            if part not in seen:
-                seen.add(part)
-                owner[part] = k * workers // len(pairs)
-    return owner
-
-
 class _Extraction:
     """One assembly's relation matching, pair by pair (in one process or in each worker).
 
-    Face tables are built on first use and kept; the thread cues (:attr:`shapes`, part
-    name -> PartCues) are set before the first pair is matched."""
+    Face tables and thread cues (:attr:`shapes`, part name -> PartCues) are found on first
+    use and kept."""
 
     def __init__(self, parts, margins: np.ndarray, tolerances: Tolerances, threads: dict[str, float],
                  detect_threads: bool) -> None:
@@ -165,10 +159,10 @@ class _Extraction:
 
     def cues(self, k: int):
         """:func:`~glare.relations.fasteners.part_cues` of part `k`."""
-        return part_cues(self.parts[k], self.tolerances)
-
-    def set_shapes(self, shapes: dict) -> None:
-        self.shapes = shapes
+        name = self.parts[k].name
+        if name not in self.shapes:
+            self.shapes[name] = part_cues(self.parts[k], self.tolerances)
+        return self.shapes[name]
 
     def neighbours(self, i: int, j: int):
         """``find(lo, hi)``: the face tables of the parts, other than the pair, whose boxes
@@ -180,11 +174,17 @@ class _Extraction:
             return [self.table(int(k)) for k in hit if k != i and k != j]
         return find
 
-    def match(self, i: int, j: int) -> list:
-        """The relations of the candidate pair ``(i, j)``."""
+    def match(self, i: int, j: int) -> tuple[list, dict]:
+        """The relations of the candidate pair ``(i, j)``, and the thread cues (by part name)
+        this call found (the pair's two parts' cues, where not found before)."""
         a, b = self.parts[i], self.parts[j]
-        return match_pair(
+        fresh = {}
+        if self.detect_threads:
+            # Both parts' cues must be known: a part missing from them is taken for no fastener.
+            fresh = {p.name: self.cues(k) for k, p in ((i, a), (j, b)) if p.name not in self.shapes}
+        relations = match_pair(
             a, b, self.table(i), self.table(j), float(self.margins[i] + self.margins[j]), self.tolerances,
             (self.threads.get(a.name, 0.0), self.threads.get(b.name, 0.0)), neighbours=self.neighbours(i, j),
             shapes=self.shapes, detect_threads=self.detect_threads,
         )
+        return relations, fresh
