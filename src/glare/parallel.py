@@ -10,9 +10,11 @@ checker): each worker owns a copy-on-write copy of it and the tasks carry only w
 names (a part's tries always to the same worker), so the caches a worker builds for a part
 (swept volumes, hand solids, what blocked a grasp) serve that part's next tries as they do in
 one process. Results come back in task order, which keeps every result identical to the
-serial run. A task's exception is raised in the caller as it was raised in the worker; a
-worker that dies makes a :class:`~glare.errors.WorkerError`, never a hang; the workers are
-stopped and joined when the ``with`` block ends, however it ends.
+serial run. A caller may hand tasks out (:meth:`WorkerPool.submit`) and work itself before
+it collects them (relation extraction: the parent builds the collision world meanwhile). A
+task's exception is raised in the caller as it was raised in the worker; a worker that dies
+makes a :class:`~glare.errors.WorkerError`, never a hang; the workers are stopped and
+joined when the ``with`` block ends, however it ends.
 """
 
 from __future__ import annotations

@@ -97,7 +97,9 @@ class Result:
         Wall seconds per stage that ran: ``load_s`` (when `run` loaded the assembly),
         ``relations_s``, ``plan_s``, ``stability_s``, ``optimize_s``, ``validate_s``, ``report_s``;
         with a cell ``task_s``, of which ``reach_s`` (IK and link checks), ``transfer_s``
-        (OMPL) and ``timing_s`` (TOPP-RA).
+        (OMPL) and ``timing_s`` (TOPP-RA). The collision world is built while worker
+        processes extract the relations; ``relations_s`` is the time both took less the
+        world's build (the plan's ``collision_s`` counts it).
     warnings : tuple of str
         The reader's and planner's warnings (the plan's).
     up_choice : UpChoice or None
