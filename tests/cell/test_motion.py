@@ -49,7 +49,31 @@ def test_transfer_goes_around_an_obstacle():
             assert valid(a + s * (b - a))
 
 
-def test_transfer_without_a_way_gives_none():
-    path = plan_transfer(np.zeros(2), np.ones(2), -np.ones(2), 2 * np.ones(2),
-                         lambda q: q[0] < 0.5, timeout_s=0.2)
+def test_transfer_without_a_way_gives_none_within_its_budget():
+    calls = []
+
+    def valid(q):  # a wall across the whole joint space between start and goal
+        calls.append(1)
+        return not 0.4 < q[0] < 0.6
+
+    path = plan_transfer(np.zeros(2), np.ones(2), -np.ones(2), 2 * np.ones(2), valid, checks=500)
     assert path is None
+    # Start, goal and the straight edge's checks, then one search of 500 (no path to simplify).
+    assert 500 <= len(calls) <= 500 + 100
+
+
+def test_a_transfer_is_the_same_path_whatever_the_load():
+    """The budget counts checks, not seconds: a checker at 1 ms a check (a loaded machine;
+    a budget of seconds would cut the simplification short) gets the same path as a fast one."""
+    import time
+
+    def valid(q):
+        return np.linalg.norm(q - 0.5) > 0.35
+
+    def slow(q):
+        time.sleep(1e-3)
+        return valid(q)
+
+    fast_path = plan_transfer(np.zeros(3), np.ones(3), -np.ones(3), 2 * np.ones(3), valid, seed=3, checks=4000)
+    slow_path = plan_transfer(np.zeros(3), np.ones(3), -np.ones(3), 2 * np.ones(3), slow, seed=3, checks=4000)
+    assert fast_path is not None and np.array_equal(fast_path, slow_path)

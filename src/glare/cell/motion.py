@@ -33,6 +33,8 @@ _INSTALL = "pip install 'glare-planner[robot]'"
 #: stays on the checked straight edges between a transfer's waypoints, except at corners.
 _SPLINE_STEP_RAD = 0.05
 _COLLECT_AT_EXIT: list[bool] = []
+#: Wall seconds after which a transfer search stops whatever its budget says (a guard only).
+_GUARD_S = 60.0
 
 
 @dataclass(frozen=True)
@@ -122,13 +124,15 @@ def time_path(waypoints, max_velocity, max_acceleration, *, dt: float = SAMPLE_D
 
 
 def plan_transfer(start, goal, lower, upper, is_valid: Callable[[np.ndarray], bool], *,
-                  timeout_s: float = 2.0, resolution_rad: float = 0.02, seed: int = 0) -> np.ndarray | None:
-    """A collision-free joint path from `start` to `goal`, or None when none was found in time.
+                  checks: int = 20_000, resolution_rad: float = 0.02, seed: int = 0) -> np.ndarray | None:
+    """A collision-free joint path from `start` to `goal`, or None when none was found within
+    the budget.
 
-    OMPL searches checking edges at ``2.5 * resolution_rad`` (a check costs about a
-    millisecond, so the search explores more), and every edge of the simplified path is then
-    checked at `resolution_rad`; a path that fails that check is searched for again at the
-    fine resolution, with other seeds, until two searches' time (``2 * timeout_s``) is spent.
+    OMPL searches checking edges at ``2.5 * resolution_rad`` (so the search explores more),
+    and every edge of the simplified path is then checked at `resolution_rad`; a path that
+    fails that check is searched for again at the fine resolution, with other seeds, until
+    two searches' budget (``2 * checks``) is spent. The budget counts collision checks, not
+    seconds: the same input gives the same path however loaded the machine is.
 
     Parameters
     ----------
@@ -138,8 +142,11 @@ def plan_transfer(start, goal, lower, upper, is_valid: Callable[[np.ndarray], bo
         Joint limits.
     is_valid : callable (n,) float -> bool
         True when the arm (and what it carries) is clear at a configuration.
-    timeout_s : float
-        Planning time allowed per search (RRT-Connect), then path simplification.
+    checks : int
+        Calls of `is_valid` allowed per search (RRT-Connect); its path simplification may
+        spend a quarter as many more. 20,000 take about 4 s on one core of this project's
+        2-core machine (0.2 ms a check on the Panda); the toy truck's and the pump's 146
+        transfers needed at most 7,000, simplification included.
     resolution_rad : float
         Largest joint-space step between two checked configurations along an edge.
     seed : int
@@ -151,27 +158,29 @@ def plan_transfer(start, goal, lower, upper, is_valid: Callable[[np.ndarray], bo
         Waypoints from `start` to `goal`, every edge checked at `resolution_rad`.
     """
     start, goal = np.asarray(start, dtype=np.float64), np.asarray(goal, dtype=np.float64)
+    if not (is_valid(start) and is_valid(goal)):
+        return None  # OMPL would wait for a valid goal without checking anything (no budget spent)
     if _edge_valid(start, goal, is_valid, resolution_rad):
         return np.vstack([start, goal])
     # OMPL spaces its checks along an edge's length, the check here along its largest joint
     # step: a path OMPL found clear may graze something between its checks. Searches with
-    # other seeds then go on at the fine resolution, within two searches' time in all.
-    deadline = time.perf_counter() + 2 * timeout_s
+    # other seeds then go on at the fine resolution, within two searches' budget in all.
+    left = 2 * checks
     search, attempt = 2.5 * resolution_rad, 0
-    while True:
-        left = min(timeout_s, deadline - time.perf_counter())
-        if left <= 0:
-            return None
-        path = _search(start, goal, lower, upper, is_valid, left, search, seed + attempt)
+    while left > 0:
+        path, used = _search(start, goal, lower, upper, is_valid, min(checks, left), search, seed + attempt)
+        left -= used
         if path is None:
             return None
         if all(_edge_valid(p, q, is_valid, resolution_rad) for p, q in zip(path[:-1], path[1:], strict=True)):
             return path
         search, attempt = resolution_rad, attempt + 1
+    return None
 
 
-def _search(start, goal, lower, upper, is_valid, timeout_s: float, resolution_rad: float, seed: int):
-    """One RRT-Connect search and simplification, edges checked at `resolution_rad`; None if none found."""
+def _search(start, goal, lower, upper, is_valid, checks: int, resolution_rad: float, seed: int):
+    """One RRT-Connect search within `checks` calls of `is_valid`, then a simplification within
+    a quarter as many, edges checked at `resolution_rad`: ``(path or None, calls spent)``."""
     try:
         from ompl import base as ob
         from ompl import geometric as og
@@ -188,7 +197,13 @@ def _search(start, goal, lower, upper, is_valid, timeout_s: float, resolution_ra
         bounds.setHigh(i, float(upper[i]))
     space.setBounds(bounds)
     setup = og.SimpleSetup(space)
-    setup.setStateValidityChecker(lambda state: bool(is_valid(np.array([state[i] for i in range(n)]))))
+    spent = [0]
+
+    def counted(state) -> bool:
+        spent[0] += 1
+        return bool(is_valid(np.array([state[i] for i in range(n)])))
+
+    setup.setStateValidityChecker(counted)
     info = setup.getSpaceInformation()
     info.setStateValidityCheckingResolution(resolution_rad / space.getMaximumExtent())
     a, b = space.allocState(), space.allocState()
@@ -197,8 +212,14 @@ def _search(start, goal, lower, upper, is_valid, timeout_s: float, resolution_ra
     setup.setStartAndGoalStates(a, b)
     setup.setPlanner(og.RRTConnect(info))
     path = None
-    if setup.solve(float(timeout_s)) and setup.haveExactSolutionPath():
-        setup.simplifySolution(1.0)
+    # Evaluated in this thread at every iteration (no period: no watcher thread). The clock is
+    # only a guard against a search that stops checking (far above the budget's few seconds).
+    guard = time.perf_counter() + _GUARD_S
+    if (setup.solve(ob.PlannerTerminationCondition(lambda: spent[0] >= checks or time.perf_counter() > guard))
+            and setup.haveExactSolutionPath()):
+        simplify_until = spent[0] + checks // 4
+        setup.simplifySolution(ob.PlannerTerminationCondition(
+            lambda: spent[0] >= simplify_until or time.perf_counter() > guard))
         solution = setup.getSolutionPath()
         path = np.array([[solution.getState(k)[i] for i in range(n)] for k in range(solution.getStateCount())])
     # nanobind reports OMPL objects still alive at interpreter exit as leaks; the setup and
@@ -206,7 +227,7 @@ def _search(start, goal, lower, upper, is_valid, timeout_s: float, resolution_ra
     if not _COLLECT_AT_EXIT:
         atexit.register(gc.collect)
         _COLLECT_AT_EXIT.append(True)
-    return path
+    return path, spent[0]
 
 
 def _edge_valid(a: np.ndarray, b: np.ndarray, is_valid, resolution_rad: float) -> bool:

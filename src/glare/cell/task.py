@@ -140,8 +140,10 @@ class TaskOptions:
     clear_tol_mm : float
         How finely the end of a removal is found (:meth:`_Builder.until_clear`): it lies at
         most this much past the exact point (mm).
-    transfer_timeout_s : float
-        OMPL's planning time per transfer.
+    transfer_checks : int
+        Collision checks OMPL may spend per transfer search (a budget of work, not seconds,
+        so a task does not depend on the machine's load; see
+        :func:`glare.cell.motion.plan_transfer`).
     seed : int
         Seeds IK's random restarts and OMPL.
     """
@@ -151,7 +153,7 @@ class TaskOptions:
     allowance_mm: float = 0.5
     drop_mm: float = 1.0
     clear_tol_mm: float = 0.05
-    transfer_timeout_s: float = 2.0
+    transfer_checks: int = 20_000
     seed: int = 0
 
 
@@ -646,9 +648,9 @@ class _Builder:
             if hits:
                 return f"transfer {label}: {hits[0][0]} hits {hits[0][1]}"
         path = plan_transfer(start, goal, self.arm.lower, self.arm.upper, valid,
-                             timeout_s=self.options.transfer_timeout_s, seed=self.options.seed)
+                             checks=self.options.transfer_checks, seed=self.options.seed)
         if path is None:
-            return f"no collision-free transfer found in {self.options.transfer_timeout_s:g} s"
+            return f"no collision-free transfer found in {self.options.transfer_checks:,} collision checks"
         return path
 
 
