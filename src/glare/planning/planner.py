@@ -269,17 +269,14 @@ class _Planner:
         if memo is not None and memo.key is not None and memo.key != key:
             raise InputError("the plan memo was made for another assembly, relations, tolerances, lattice or seed; "
                              "make one PlanMemo per plan set-up")
-        if memo is None or memo.key is None:
+        memo = PlanMemo() if memo is None else memo
+        if memo.key is None:
             rng = np.random.default_rng(seed)
-            shared = PlanMemo()
-            shared.key = key
-            shared.samples = {p.name: surface_samples(p.mesh, n_samples, int(rng.integers(2**31)))
-                              for p in assembly.parts}
-            shared.volume = {p.name: float(np.prod(p.bounds[1] - p.bounds[0])) for p in assembly.parts}
-            shared.own_directions = {p.name: _own_directions(p.mesh, tolerances) for p in assembly.parts}
-            if memo is not None:
-                memo.__dict__.update(shared.__dict__)
-            memo = shared if memo is None else memo
+            memo.key = key
+            memo.samples = {p.name: surface_samples(p.mesh, n_samples, int(rng.integers(2**31)))
+                            for p in assembly.parts}
+            memo.volume = {p.name: float(np.prod(p.bounds[1] - p.bounds[0])) for p in assembly.parts}
+            memo.own_directions = {p.name: _own_directions(p.mesh, tolerances) for p in assembly.parts}
         self.samples, self.volume, self.own_directions = memo.samples, memo.volume, memo.own_directions
         self.costs: dict[tuple[str, frozenset], int] = memo.costs
         self.spaces: dict[tuple[str, tuple], RelativeSpace] = memo.spaces
