@@ -34,6 +34,15 @@ SHARED_CASES = {
     "truck": "freecad-aplan/008_toy_truck",
 }
 
+# The pump's CAD models drives no standard tool fits: 16 hexagon sockets 6.600 mm across flats
+# (a 1/4" key, 6.350 mm, turns 0.250 mm loose; ASME's largest 1/4" socket is 6.477 mm) and a
+# hexagon 22.352 mm (0.880") across flats (between the 7/8" and 24 mm sockets). A user whose
+# rack holds tools made to the CAD adds them to the cell file: this row measures the pump with a
+# 6.5 mm key and a 22.4 mm socket added to the shipped cell, so the rest of the chain is measured
+# too. The shipped cell's row above it stays the verdict.
+CUSTOM_DRIVES = {"hexkey": (6.5,), "socket": (22.4,)}
+CUSTOM_CASE = "pump (+6.5 mm key, 22.4 mm socket)"
+
 
 def _step_file(path: Path) -> Path:
     if path.is_file():
@@ -58,7 +67,20 @@ def _max_speed_share(task) -> float:
     return share
 
 
-def _measure(name: str, source) -> dict:
+def _robot_with(extra_sizes: dict):
+    """The shipped robot with `extra_sizes` (mm, by tool name) added to those tools' racks."""
+    from dataclasses import replace
+
+    from glare.optimization import default_robot
+
+    robot = default_robot()
+    hands = dict(robot.cell.hands)
+    for name, sizes in extra_sizes.items():
+        hands[name] = replace(hands[name], sizes=tuple(hands[name].sizes) + tuple(sizes))
+    return replace(robot, cell=replace(robot.cell, hands=hands))
+
+
+def _measure(name: str, source, robot=None) -> dict:
     import glare
     from glare.cell.layout import default_layout
     from glare.errors import GlareError
@@ -67,7 +89,7 @@ def _measure(name: str, source) -> dict:
     row: dict = {"assembly": name}
     t0 = time.perf_counter()
     try:
-        options = glare.RunOptions(cell=default_layout(), optimize=True, groups=True, validate=False)
+        options = glare.RunOptions(cell=default_layout(), optimize=True, groups=True, validate=False, robot=robot)
         result = glare.run(source, options)
     except GlareError as exc:
         row.update(status="refused", reason=str(exc), run_s=time.perf_counter() - t0)
@@ -139,11 +161,12 @@ def main(argv=None) -> int:
     note = shared_note()
     if not args.quick and note is None:
         cases += [(name, _step_file(SHARED / rel)) for name, rel in SHARED_CASES.items()]
+        cases.append((CUSTOM_CASE, _step_file(SHARED / SHARED_CASES["pump"])))
     if args.only:
         cases = [(name, source) for name, source in cases if any(w in name for w in args.only)]
     rows = []
     for name, source in cases:
-        row = _measure(name, source)
+        row = _measure(name, source, _robot_with(CUSTOM_DRIVES) if name == CUSTOM_CASE else None)
         print(f"  {name:28s} {row['status']:8s} {row.get('reachable', '-')}/{row.get('steps', '-')} "
               f"{row['run_s']:6.1f} s {(row.get('reason') or '')[:80]}", flush=True)
         rows.append(row)
@@ -158,6 +181,9 @@ def main(argv=None) -> int:
             "robot time: the task's trajectories (TOPP-RA under the Panda's joint limits) plus tool changes; table "
             "estimate: the optimiser's table model for the same order. fastest joint / limit: the largest joint "
             "speed in the program over its limit (at most 1). replay: glare.verify.physics.replay in MuJoCo.",
+            f"{CUSTOM_CASE}: the shipped cell with the tools the pump's CAD drives call for added to the racks "
+            "(its 6.600 mm hexagon sockets and 22.352 mm hexagon fit no standard key or socket); the row above "
+            "is the shipped cell's verdict.",
             "refused: the run raised (the reason is in cell.json), e.g. a plan without grasps or with parts left "
             "in place. Timings on a loaded 2-core machine."]
         write_results("cell", {"rows": rows}, {"main": table}, title="Robot cell: reach, trajectories, replay",
