@@ -501,7 +501,7 @@ def run(
             grasp_candidates = _feasible_grasps(holder)
         robot = options.robot if options.robot is not None else _default_robot()
         task, programmed = build_task_on_best_side(final, assembly, options.cell, robot, order=options.task_order,
-                                                   grasps=grasp_candidates, timings=stages)
+                                                   grasps=grasp_candidates, timings=stages, stability=checker)
         timings["task_s"] = time.perf_counter() - t0
         timings.update(stages)
         final = programmed

@@ -121,7 +121,7 @@ def _side_name(layout: CellLayout, assembly: Assembly) -> str:
 def build_task_on_best_side(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot, *,
                             order: TaskOrder | str = TaskOrder.ASSEMBLY, grasps: GraspSource | None = None,
                             options: TaskOptions = TaskOptions(),
-                            timings: dict | None = None) -> tuple[Task, Plan]:
+                            timings: dict | None = None, stability=None) -> tuple[Task, Plan]:
     """:func:`glare.cell.task.build_task` on the side of the assembly from which the arm does
     the most steps, where `layout` asks for it (``choose_side``; see the module).
 
@@ -132,7 +132,7 @@ def build_task_on_best_side(plan: Plan, assembly: Assembly, layout: CellLayout, 
     timings = {} if timings is None else timings
     written = replace(layout, choose_side=False)
     task, programmed = build_task(plan, assembly, written, robot, order=order, grasps=grasps, options=options,
-                                  timings=timings)
+                                  timings=timings, stability=stability)
     if not layout.choose_side or layout.frame != "bounds" or task.executable:
         return task, programmed  # every step done where the file stands the arm: no side does more
     t0 = time.perf_counter()
@@ -144,7 +144,7 @@ def build_task_on_best_side(plan: Plan, assembly: Assembly, layout: CellLayout, 
         return task, programmed
     stages: dict[str, float] = {}
     other, other_plan = build_task(plan, assembly, sides[best], robot, order=order, grasps=grasps,
-                                   options=options, timings=stages)
+                                   options=options, timings=stages, stability=stability)
     for key, seconds in stages.items():
         timings[key] = timings.get(key, 0.0) + seconds
     reachable = sum(s.reachable for s in task.steps)

@@ -78,6 +78,8 @@ direction can go first.
 
 from __future__ import annotations
 
+import copy
+import itertools
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -88,7 +90,7 @@ from ..errors import ConfigError, InputError
 from ..model.assembly import Assembly
 from ..model.hand import Grasp, Hand
 from ..model.plan import Plan, PrimitiveType, Step
-from ..model.task import Gripper, Segment, SegmentKind, Task, TaskOrder, TaskStep
+from ..model.task import Gripper, Segment, SegmentKind, StepKind, Task, TaskOrder, TaskStep
 from ..optimization.cost import sequence_cost
 from ..optimization.robot import Robot
 from ..tolerances import mm_per_unit
@@ -169,6 +171,8 @@ class _Paths:
     out_offset: np.ndarray  # (3,): the parts' offset at the end of `removal`
     flange_at_grasp: np.ndarray
     feeder_pose: np.ndarray  # (4, 4): the parts' motion from assembled to the table
+    #: the pose of the parts in place the paths were planned in (None: as assembled, the root builder)
+    builder: "_Builder | None" = None
     #: reached with a last-resort hand, though a regular hand's grasp the arm reaches at the
     #: assembly does not fit the slot laid out for the step's own: a table laid out for it
     #: spares the last resort (and its tool changes)
@@ -188,8 +192,10 @@ class _Failure:
     #: the start (another elbow or wrist configuration) may follow it through
     along: bool = False
     #: the cell itself is in the way (the removal drives the parts into the fixture or the
-    #: table): no grasp and no order changes that
+    #: table): no grasp and no order changes that, a refixture may
     cell: bool = False
+    #: the pose of the parts in place the step was tried in (None: as assembled)
+    builder: "_Builder | None" = None
 
 
 def _twist_s(step: Step, robot: Robot) -> float:
@@ -334,7 +340,37 @@ class _Builder:
             signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
             self._slab_corners[obstacle.name] = slab.center + signs * size / 2
         self._clearances: dict[tuple, float | _Failure] = {}
+        # The parts in place stand at `work` (4, 4) from their assembled pose; a refixture
+        # (:meth:`turned`) gives a builder of the same cell with another. Steps and grasps
+        # come in the assembled frame and are turned here; the table's slots are the root's.
+        self.work, self.root, self.original, self.why = np.eye(4), self, assembly, ""
         self.lay_out([s for s in plan.steps if s.part != plan.fixture])
+
+    def turned(self, work: np.ndarray, in_place: Sequence[str], why: str) -> _Builder:
+        """This cell with the parts `in_place` standing at `work` (4, 4, a rigid motion from their
+        assembled pose, assembly units) on the fixture; `why` says what the turn is for.
+
+        Shares the arm, the slabs and the table's layout; only the parts in place become
+        obstacles (a part already gone is never in the way again)."""
+        out = copy.copy(self.root)
+        out.work, out.why = np.asarray(work, dtype=np.float64), why
+        out.assembly = self.original.transformed(out.work)
+        out.parts = {p.name: self.arm.obstacle_mesh(p.name, p.vertices, p.triangles)
+                     for p in out.assembly.parts if p.name in set(in_place)}
+        out._clearances = {}
+        return out
+
+    def here(self, grasp: Grasp) -> Grasp:
+        """`grasp` (assembled frame) where the parts stand in this builder's pose."""
+        if self.work is self.root.work:
+            return grasp
+        r, t = self.work[:3, :3], self.work[:3, 3]
+        return replace(grasp, contacts=grasp.contacts @ r.T + t, approach=r @ grasp.approach, pose=self.work @ grasp.pose)
+
+    def direction(self, step: Step) -> np.ndarray:
+        """(3,) unit: the step's removal direction in this builder's pose."""
+        d = self.work[:3, :3] @ np.asarray(step.direction, dtype=np.float64)
+        return d / np.linalg.norm(d)
 
     def _stands_on(self) -> np.ndarray | None:
         """(2, 2) float or None: the xy box the fixture holds up (:func:`glare.cell.layout.footprint`):
@@ -399,8 +435,8 @@ class _Builder:
         the parts in place is a :class:`_Failure` that names it: the planner chose the
         direction without the cell.
         """
-        d = np.asarray(step.direction, dtype=np.float64)
-        d = d / np.linalg.norm(d)
+        d = self.direction(step)
+        grasp = None if grasp is None else self.here(grasp)
         others = tuple(sorted(p for p in in_place if p not in step.parts))
         held = None if grasp is None or hand is None else (hand.name, np.asarray(grasp.pose).tobytes(), grasp.width)
         key = (step.parts, tuple(np.round(d, 12)), others, held)
@@ -548,17 +584,18 @@ class _Builder:
         return out
 
     def _feeder(self, step: Step, grasp: Grasp) -> np.ndarray | _Failure:
-        """The step's feeder pose for `grasp`: its slot's, or turned in the slot for another grasp."""
-        planned = self.feeders[step.part]
+        """The step's feeder pose for `grasp` (from the assembled pose, both in the assembled
+        frame): its slot's, or turned in the slot for another grasp."""
+        planned = self.root.feeders[step.part]
         rotation = _downward(grasp)
         if np.allclose(rotation, planned[:3, :3]) and grasp == step.grasp:
             return planned
-        lo, hi = self.slots[step.part]
+        lo, hi = self.root.slots[step.part]
         try:
             hand = self.plan.hand(grasp.tool)
         except KeyError:
             hand = None
-        t_lo, t_hi = _footprint(self.assembly, step, rotation, grasp, hand)
+        t_lo, t_hi = _footprint(self.original, step, rotation, grasp, hand)
         if np.any((t_hi - t_lo)[:2] > (hi - lo)[:2] + self.layout.gap):
             return _Failure("put-down: turned for this grasp, the part does not fit its place on the table")
         pose = np.eye(4)
@@ -578,16 +615,16 @@ class _Builder:
         others = [self.parts[p] for p in in_place if p not in step.parts]
         # The table too: the links reach over it at the assembly, and the transfers check it.
         links_at_assembly = others + [self.fixture, self.table]
-        approach = np.asarray(grasp.approach)
-        pose = np.asarray(grasp.pose)
+        at = self.here(grasp)
+        approach = np.asarray(at.approach)
+        pose = np.asarray(at.pose)
         pre = pose.copy()
         pre[:3, 3] -= approach * self.standoff
         open_width = hand.open_width(grasp.width)
         travel = self.until_clear(step, in_place, grasp, hand)
         if isinstance(travel, _Failure):
             return travel
-        direction = np.asarray(step.direction, dtype=np.float64)
-        out = direction / np.linalg.norm(direction) * travel
+        out = self.direction(step) * travel
         legs = self._follow([
             (self._line(pre, approach * self.standoff), links_at_assembly, [self.fixture, self.table], open_width,
              "pre-grasp"),
@@ -598,7 +635,7 @@ class _Builder:
         feeder = self._feeder(step, grasp)
         if isinstance(feeder, _Failure):
             return replace(feeder, unfitted=grasp)
-        feeder_pose = feeder @ pose
+        feeder_pose = feeder @ np.linalg.inv(self.work) @ pose
         down = feeder_pose[:3, 2]  # the approach, turned on the table
         feeder_pre = feeder_pose.copy()
         feeder_pre[:3, 3] -= down * self.standoff
@@ -608,7 +645,7 @@ class _Builder:
                                    measure)
         if isinstance(feeder_path, _Failure):
             return feeder_path
-        return _Paths(grasp, hand, legs[0], legs[1], feeder_path[0], out, flange_pose(pose, hand), feeder)
+        return _Paths(grasp, hand, legs[0], legs[1], feeder_path[0], out, flange_pose(pose, hand), feeder, builder=self)
 
     def _from_below(self, failure: _Failure, pre: np.ndarray, hand: Hand) -> _Failure:
         """`failure`, saying so where `hand` at the grasp's pre-grasp `pre` (4, 4) comes from
@@ -674,7 +711,8 @@ def _slowed(trajectory: Trajectory, seconds: float) -> Trajectory:
 
 def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot, *,
                order: TaskOrder | str = TaskOrder.ASSEMBLY, grasps: GraspSource | None = None,
-               options: TaskOptions = TaskOptions(), timings: dict | None = None) -> tuple[Task, Plan]:
+               options: TaskOptions = TaskOptions(), timings: dict | None = None,
+               stability=None) -> tuple[Task, Plan]:
     """The robot program of `plan` in the cell, and the plan with the grasps it uses.
 
     Parameters
@@ -695,6 +733,10 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
     options : TaskOptions
     timings : dict or None
         Filled with ``reach_s``, ``transfer_s`` and ``timing_s`` (wall seconds per stage).
+    stability : StabilityChecker or None
+        The planner's stability rule on `assembly` (:mod:`glare.planning.stability`), whose
+        fastenings decide whether the parts in place stay together when a refixture turns
+        them (:class:`_Turns`); None: only press fits fasten.
 
     Returns
     -------
@@ -721,6 +763,7 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
     for key in ("reach_s", "transfer_s", "timing_s"):
         timings[key] = 0.0
     builder = _Builder(plan, assembly, layout, robot, options)
+    turns = _Turns(builder, plan, stability, grasps)
     arm = builder.arm
 
     # Reachability, in disassembly order (the parts in place are those of this step and later).
@@ -730,13 +773,27 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
     def reach(steps: Sequence[Step]) -> dict[str, _Paths | _Failure | str]:
         removed: set[str] = set()
         out: dict[str, _Paths | _Failure | str] = {}
-        q_seed = arm.home
-        for step in steps:
-            key = (step.part, frozenset(removed))
+        q_seed, current = arm.home, builder
+        for pos, step in enumerate(steps):
+            in_place = [p for p in assembly.names if p not in removed]
+            key = (step.part, frozenset(removed), current.work.tobytes())
             if key not in cache:
-                cache[key] = _reach_step(builder, step, [p for p in assembly.names if p not in removed], q_seed,
-                                         grasps)
-            out[step.part] = cache[key]
+                result = _reach_step(current, step, in_place, q_seed, grasps)
+                cache[key] = replace(result, builder=current) if isinstance(result, _Failure) else result
+            result = cache[key]
+            if isinstance(result, _Failure) and result.cell:
+                # Only the cell is in the way: the parts in place turned over, this step and the
+                # later ones in the new pose (every part still in place turns with them).
+                turn_key = ("turn", step.part, frozenset(removed), current.work.tobytes())
+                if turn_key not in cache:
+                    cache[turn_key] = turns.find(current, step, steps[pos:], in_place, q_seed)
+                turn = cache[turn_key]
+                if isinstance(turn, str):
+                    result = replace(result, reason=f"{result.reason}; no refixture helps ({turn})")
+                else:
+                    current, result = turn
+                    q_seed = arm.home  # the arm waits at home while the parts are turned
+            out[step.part] = result
             if isinstance(out[step.part], _Paths):
                 q_seed = out[step.part].approach[-1]
             if step.part != plan.fixture:  # the fixture's part stays clamped
@@ -794,10 +851,41 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
     else:
         present = set(assembly.names)
 
+    def pose_of(step: Step) -> _Builder | None:
+        result = chosen[step.part]
+        return result.builder if isinstance(result, (_Paths, _Failure)) else None
+
+    # A disassembly starts as assembled; an assembly starts in the pose of its first step that
+    # has one (the last refixture's: the turns run backwards) and is turned back at the end.
+    current = builder
+    if order is TaskOrder.ASSEMBLY:
+        current = next((b for b in map(pose_of, sequence) if b is not None), builder)
     # The arm starts at home with the robot file's initial tool (None: the first step's).
     task_steps, q_cur, tool_cur, changes, jaws = [], arm.home, robot.initial_tool, 0, None
     warnings = list(plan.warnings)
-    for index, step in enumerate(sequence):
+
+    def refixture(pose: _Builder) -> None:
+        """Append the turn of the parts in place from `current`'s pose into `pose`'s: the arm
+        goes home first, out of the way."""
+        nonlocal current, q_cur, jaws
+        now = [p for p in assembly.names if p in present]
+        reason = "" if np.allclose(q_cur, arm.home) else _home(current, task_steps, q_cur, now,
+                                                                plan.hand(tool_cur), jaws, timings)
+        why = pose.why if order is TaskOrder.DISASSEMBLY else f"turned back, undoing: {current.why}"
+        if reason:
+            warnings.append(f"the arm does not go home before the parts are turned: {reason}")
+            why = f"no way home before the turn ({reason})"
+        clamped = plan.fixture if plan.fixture in now else now[0]
+        task_steps.append(TaskStep(len(task_steps), clamped, tuple(now), not reason, why,
+                                   kind=StepKind.REFIXTURE, motion=pose.work @ np.linalg.inv(current.work),
+                                   seconds=robot.refixture_s))
+        current, q_cur, jaws = pose, arm.home, None
+
+    for step in sequence:
+        pose = pose_of(step)
+        if pose is not None and pose is not current:
+            refixture(pose)
+        index = len(task_steps)
         paths = chosen[step.part]
         feeder = paths.feeder_pose if isinstance(paths, _Paths) else builder.feeders.get(step.part, np.eye(4))
         if isinstance(paths, str):  # held by the fixture
@@ -812,7 +900,7 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
             # Tools are changed at home: back there with the one mounted, then out with the next.
             now = [p for p in assembly.names if p in present]
             at_home = np.allclose(q_cur, arm.home)
-            reason = "" if at_home else _home(builder, task_steps, q_cur, now, plan.hand(tool_cur), jaws, timings)
+            reason = "" if at_home else _home(current, task_steps, q_cur, now, plan.hand(tool_cur), jaws, timings)
             if reason:
                 warnings.append(f"step {step.index} ({step.part}) unreachable: no way home to change the tool "
                                 f"({reason})")
@@ -822,21 +910,21 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
             q_cur, jaws = arm.home, None
         tool_cur = tool
         in_place = [p for p in assembly.names if p in present and p not in step.parts]
-        segments, reason = _step_segments(builder, step, paths, order, q_cur, in_place, feeder, timings, jaws)
+        segments, reason = _step_segments(current, step, paths, order, q_cur, in_place, feeder, timings, jaws)
         if reason and grasps is not None:
             # No transfer with this grasp: the step's other grasps of the same tool that the
             # arm reaches, in the order reach tried them, each with its own transfers.
             t0 = time.perf_counter()
-            others = [g for g in _alternatives(builder, step, grasps, in_place + list(step.parts))
+            others = [g for g in _alternatives(current, step, grasps, in_place + list(step.parts))
                       if g.tool == tool and g is not paths.grasp and g != paths.grasp][:_TRANSFER_RETRIES]
             timings["reach_s"] += time.perf_counter() - t0
             for grasp in others:
                 t0 = time.perf_counter()
-                other = builder.paths(step, grasp, in_place + list(step.parts), q_cur, measure=False)
+                other = current.paths(step, grasp, in_place + list(step.parts), q_cur, measure=False)
                 timings["reach_s"] += time.perf_counter() - t0
                 if not isinstance(other, _Paths):
                     continue
-                tried, why = _step_segments(builder, step, other, order, q_cur, in_place, other.feeder_pose,
+                tried, why = _step_segments(current, step, other, order, q_cur, in_place, other.feeder_pose,
                                             timings, jaws)
                 if not why:
                     segments, reason, paths, feeder = tried, "", other, other.feeder_pose
@@ -849,10 +937,12 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
         task_steps.append(TaskStep(index, step.part, step.parts, True, "", feeder, paths.grasp.width, segments))
         q_cur, jaws = segments[-1].q[-1], segments[-1].width
         present = present | set(step.parts) if order is TaskOrder.ASSEMBLY else present - set(step.parts)
-    # Back home at the end, clear of what is left in place.
+    # Back home at the end, clear of what is left in place; an assembly turned back as assembled.
     left = [p for p in assembly.names if p in present]
-    if not np.allclose(q_cur, arm.home):
-        reason = _home(builder, task_steps, q_cur, left, plan.hand(tool_cur), jaws, timings)
+    if order is TaskOrder.ASSEMBLY and current is not builder:
+        refixture(builder)
+    elif not np.allclose(q_cur, arm.home):
+        reason = _home(current, task_steps, q_cur, left, plan.hand(tool_cur), jaws, timings)
         if reason:
             warnings.append(f"the arm does not go back home: {reason}")
     tool_change_s = changes * robot.tool_change_s
@@ -934,11 +1024,11 @@ def _alternatives(builder: _Builder, step: Step, grasps, in_place: Sequence[str]
     for group in groups:
         mine = [g for g in group if any(g is c for c in own)]
         candidates += mine + sorted((g for g in group if not any(g is c for c in own)),
-                                    key=lambda g: -_facing(builder.arm.shoulder, g))
+                                    key=lambda g: -_facing(builder.arm.shoulder, builder.here(g)))
     # A hand that meets the fixture or the table on its way in or at the grasp meets it in any
     # arm configuration (a pad under a wheel resting on the fixture): such grasps spend none of
     # the tries. Where every grasp does, they stay, and the first says why the step fails.
-    clear = [g for g in candidates if _clear_of_slabs(builder, g)]
+    clear = [g for g in candidates if _clear_of_slabs(builder, builder.here(g))]
     return clear or candidates
 
 
@@ -1061,6 +1151,173 @@ def _reordered(plan: Plan, assembly: Assembly, steps: list[Step], chosen: dict, 
             break
         steps, chosen = better
     return steps, chosen
+
+
+def _rotations() -> tuple[np.ndarray, ...]:
+    """The 24 proper rotations (3, 3) that take the axes onto the axes, identity first."""
+    out = []
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((1.0, -1.0), repeat=3):
+            r = np.zeros((3, 3))
+            r[[0, 1, 2], list(perm)] = signs
+            if np.linalg.det(r) > 0:
+                out.append(r)
+    return tuple(out)
+
+
+#: The orientations a refixture may set the parts in place in (relative to their assembled pose).
+_ORIENTATIONS = _rotations()
+#: Turns, best first, on which a step that can only leave into the cell is tried in full (each
+#: a reach of the step with every grasp it may take) before the refixture is given up.
+_REFIXTURE_TRIES = 4
+
+
+def _turn_name(rotation: np.ndarray) -> str:
+    """``a half turn about (1, 0, 0)``: the axis and angle of an axis-aligned `rotation` (3, 3)."""
+    angle = float(np.degrees(np.arccos(np.clip((np.trace(rotation) - 1) / 2, -1.0, 1.0))))
+    if angle < 1e-6:
+        return "not at all"
+    if angle > 179.999:
+        w, v = np.linalg.eigh((rotation + rotation.T) / 2)
+        axis = v[:, int(np.argmax(w))]
+    else:
+        axis = np.array([rotation[2, 1] - rotation[1, 2], rotation[0, 2] - rotation[2, 0], rotation[1, 0] - rotation[0, 1]])
+    axis = axis / np.linalg.norm(axis)
+    if angle > 179.999 and axis[np.flatnonzero(np.abs(axis) > 1e-9)[0]] < 0:
+        axis = -axis  # a half turn is the same either way round: name the axis along +
+    shown = np.round(axis, 3) + 0.0
+    name = {90: "a quarter turn", 180: "a half turn"}.get(int(round(angle)), f"{angle:.0f} deg")
+    return f"{name} about ({shown[0]:g}, {shown[1]:g}, {shown[2]:g})"
+
+
+class _Turns:
+    """Refixtures: where a step's removal can only leave into the fixture or the table, the
+    parts in place turned as one rigid body and set back on the fixture.
+
+    Of the axis-aligned orientations that point the step's direction up (or level, away from
+    the fixture's top), those the parts in place are stable in are ranked by how many of the
+    remaining steps then leave clear of the cell (:meth:`_Builder.until_clear`), then by how
+    straight up the step leaves, then by the smaller turn from the pose they stand in, then
+    in :data:`_ORIENTATIONS`' order; the step is reached in full in the best few
+    (``_REFIXTURE_TRIES``) and the first that works is taken. The parts are set back with their
+    lowest point on the fixture's top, centred on its footprint.
+
+    Stable: from the part the fixture clamps (``Plan.fixture``), every other step's parts in
+    place must be held by those already held, by the planner's stability rule
+    (:class:`glare.planning.stability.StabilityChecker`) under gravity along the turned
+    pose's down (fastened, supported or captured); one that is not would fall out as the
+    parts are turned, and that turn is refused. The checker comes from the pipeline (its
+    screwed relations and press fits fasten); without one, only press fits do.
+    """
+
+    def __init__(self, root: _Builder, plan: Plan, stability, grasps) -> None:
+        self.root, self.plan, self.stability, self.grasps = root, plan, stability, grasps
+        self._checkers: dict = {}
+        self._stable: dict = {}
+        self._builders: dict = {}
+
+    def _checker(self, up: np.ndarray):
+        from ..model.relation import RelationalModel
+        from ..planning.stability import StabilityChecker
+
+        key = tuple(np.round(up, 9))
+        if key not in self._checkers:
+            base = self.stability
+            if base is None:
+                self._checkers[key] = StabilityChecker(self.root.original, RelationalModel(), up=up,
+                                                       interfering=self.plan.interfering)
+            else:
+                # The pipeline's checker, along another up: its fastenings (screws, press fits) as pairs.
+                pairs = sorted({tuple(sorted((a, b))) for a, bs in base.fasteners.items() for b in bs})
+                self._checkers[key] = StabilityChecker(base.assembly, RelationalModel(), up=up, interfering=pairs,
+                                                       tolerances=base.tolerances, interference=base.interference,
+                                                       world=base.world, masses=base.mass)
+        return self._checkers[key]
+
+    def unstable(self, up: np.ndarray, in_place: Sequence[str]) -> str:
+        """Why the parts `in_place` do not stay together with `up` (3,) (assembled frame) up, or ""."""
+        key = (tuple(np.round(up, 9)), frozenset(in_place))
+        if key in self._stable:
+            return self._stable[key]
+        fixture = self.plan.fixture
+        if fixture is None or fixture not in in_place:
+            why = "no part in place is clamped by the fixture"
+        else:
+            checker = self._checker(up)
+            here = set(in_place)
+            units = [tuple(p for p in s.parts if p in here) for s in self.plan.steps if any(p in here for p in s.parts)]
+            held = {p for u in units if fixture in u for p in u}
+            pending = [u for u in units if fixture not in u]
+            grown = True
+            while pending and grown:
+                grown = False
+                for unit in list(pending):
+                    if checker.support(unit, held | set(unit), fixture).held:
+                        held.update(unit)
+                        pending.remove(unit)
+                        grown = True
+            shown = np.round(up, 3) + 0.0
+            names = sorted(p for u in pending for p in u)
+            more = f" and {len(names) - 3} more" if len(names) > 3 else ""
+            why = (f"{', '.join(names[:3])}{more} would fall out (nothing holds "
+                   f"{'it' if len(names) == 1 else 'them'} with ({shown[0]:g}, {shown[1]:g}, {shown[2]:g}) up)"
+                   if pending else "")
+        self._stable[key] = why
+        return why
+
+    def builder(self, rotation: np.ndarray, in_place: Sequence[str], why: str) -> _Builder:
+        """The cell with the parts `in_place` turned by `rotation` (3, 3) from their assembled
+        pose and set back on the fixture: lowest point on its top, centred on its footprint."""
+        if np.allclose(rotation, np.eye(3)):
+            return self.root  # back as assembled: the pose the cell was laid out for
+        key = (rotation.tobytes(), frozenset(in_place))
+        if key not in self._builders:
+            vertices = np.vstack([self.root.original.part(p).vertices for p in in_place]) @ rotation.T
+            lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+            top = np.asarray(self.root.layout.fixture.position, dtype=np.float64)
+            work = np.eye(4)
+            work[:3, :3] = rotation
+            work[:3, 3] = [top[0] - (lo[0] + hi[0]) / 2, top[1] - (lo[1] + hi[1]) / 2, top[2] - lo[2]]
+            self._builders[key] = self.root.turned(work, in_place, why)
+        return self._builders[key]
+
+    def find(self, current: _Builder, step: Step, rest: Sequence[Step], in_place: Sequence[str],
+             q_seed) -> tuple[_Builder, _Paths] | str:
+        """The turned cell in which `step` (the first of `rest`, the steps left in disassembly
+        order) is reached, with its paths; or why no turn works."""
+        d = np.asarray(step.direction, dtype=np.float64)
+        d = d / np.linalg.norm(d)
+        ranked, refused = [], []
+        for k, rotation in enumerate(_ORIENTATIONS):
+            up_along = float((rotation @ d)[2])
+            if up_along < -1e-9 or np.allclose(rotation, current.work[:3, :3]):
+                continue
+            why = self.unstable(rotation.T @ [0.0, 0.0, 1.0], in_place)
+            if why:
+                refused.append(why)
+                continue
+            leaves = "upwards" if up_along > 1 - 1e-9 else ("up" if up_along > 1e-9 else "sideways")
+            turned = self.builder(rotation, in_place, f"turned {_turn_name(rotation)} so that {step.part} "
+                                                      f"leaves {leaves}")
+            feasible, now = 0, set(in_place)
+            for later in rest:
+                if later.part == self.plan.fixture:
+                    continue
+                travel = turned.until_clear(later, sorted(now))
+                feasible += not (isinstance(travel, _Failure) and travel.cell)
+                now -= set(later.parts)
+            closeness = float(np.trace(current.work[:3, :3].T @ rotation))
+            ranked.append(((-feasible, -up_along, -closeness, k), turned))
+        if not ranked:
+            return f"no turn keeps the parts in place together: {refused[0]}" if refused else "no turn points it up"
+        ranked.sort(key=lambda item: item[0])
+        first = None
+        for _, turned in ranked[:_REFIXTURE_TRIES]:
+            result = _reach_step(turned, step, in_place, q_seed, self.grasps)
+            if isinstance(result, _Paths):
+                return turned, result
+            first = first or f"{turned.why}: {result if isinstance(result, str) else result.reason}"
+        return first
 
 
 def _base(builder: _Builder) -> np.ndarray:

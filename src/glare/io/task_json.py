@@ -27,13 +27,30 @@ replayed by ``glare simulate``. Format::
            "q": [[...n joints, rad...], ...],
            "tool": "gripper",              # the hand on the flange (the cell file's tool name)
            "gripper": "open",              # "closed" while the hand holds the step's parts
-           "width": 30.0}]}]}              # the jaws' opening meanwhile (units)
+           "width": 30.0}]},
+       {"index": 7, "kind": "refixture",   # the parts in place turned as one body (no arm motion)
+        "part": "body", "parts": ["body", "cover", ...],  # every part in place
+        "reachable": true, "reason": "turned so that screw_1 leaves upwards",
+        "motion": [[...4...], ...],        # (4, 4) rigid motion applied to `parts` where they stand
+        "seconds": 20.0,                   # the cell file's [fixture] refixture_s
+        "segments": []}]}
 
 Steps run in ``order``: in an assembly task each part is picked at its feeder pose (its
 assembled pose moved by ``feeder``: turned so the hand picks it from above), carried over
 and inserted; in a disassembly task it is
 removed and put down there. Times run from each segment's start; segments follow one another
 without pause, and a segment starts where the one before ended.
+
+A step's ``kind`` is ``"move"`` (the default: files without it read as before) or
+``"refixture"``: where a part can only leave into the fixture, the parts in place are turned
+as one rigid body and set back on it; ``motion`` is that turn applied to their pose then, a
+proper rigid motion (an orthonormal rotation, determinant +1), ``seconds`` its time (counted in
+``robot_time_s``), and the arm waits at home meanwhile (a refixture has no segments). Later
+steps run on the parts in the turned pose: the motions compose in the task's order. In an
+assembly task the parts in place at the start (the fixture's) stand where the task's
+refixtures turn them back to their assembled pose, and each part is inserted where the later
+refixtures bring it to its assembled pose; ``feeder`` stays the motion from the assembled
+pose to the table.
 """
 
 from __future__ import annotations
@@ -46,7 +63,7 @@ import numpy as np
 
 from ..errors import TaskFileError
 from ..model.hand import HAND_CLASSES, Hand, ToolKind
-from ..model.task import Gripper, Segment, SegmentKind, Task, TaskOrder, TaskStep
+from ..model.task import Gripper, Segment, SegmentKind, StepKind, Task, TaskOrder, TaskStep, is_rigid
 from .atomic import atomic_write_text, read_json
 
 __all__ = ["FORMAT", "task_to_dict", "task_from_dict", "read_task", "write_task"]
@@ -67,13 +84,21 @@ def task_to_dict(task: Task) -> dict:
         "table_estimate_s": None if task.table_estimate_s is None else round(task.table_estimate_s, 4),
         "executable": task.executable,
         "hands": [_hand_to_dict(h) for h in task.hands],
-        "steps": [{
-            "index": s.index, "part": s.part, "parts": list(s.parts), "reachable": s.reachable,
-            "reason": s.reason, "feeder": _rounded(s.feeder, 6), "width": round(s.width, 6),
-            "segments": [{"kind": g.kind.value, "t": _rounded(g.t, 4), "q": _rounded(g.q, 6),
-                          "tool": g.tool, "gripper": g.gripper.value, "width": round(g.width, 6)}
-                         for g in s.segments],
-        } for s in task.steps],
+        "steps": [_step_to_dict(s) for s in task.steps],
+    }
+
+
+def _step_to_dict(s: TaskStep) -> dict:
+    if s.refixture:
+        return {"index": s.index, "kind": s.kind.value, "part": s.part, "parts": list(s.parts),
+                "reachable": s.reachable, "reason": s.reason, "motion": _rounded(s.motion, 9),
+                "seconds": round(s.seconds, 4), "segments": []}
+    return {
+        "index": s.index, "kind": s.kind.value, "part": s.part, "parts": list(s.parts), "reachable": s.reachable,
+        "reason": s.reason, "feeder": _rounded(s.feeder, 6), "width": round(s.width, 6),
+        "segments": [{"kind": g.kind.value, "t": _rounded(g.t, 4), "q": _rounded(g.q, 6),
+                      "tool": g.tool, "gripper": g.gripper.value, "width": round(g.width, 6)}
+                     for g in s.segments],
     }
 
 
@@ -126,6 +151,29 @@ def _feeder(raw, where: str) -> np.ndarray:
     return feeder
 
 
+def _refixture(raw: dict, where: str) -> TaskStep:
+    """A ``refixture`` step: every part it turns, a proper rigid motion, a time >= 0, no segments."""
+    parts = _field(raw, "parts", where)
+    if not isinstance(parts, list) or not parts or not all(isinstance(p, str) for p in parts):
+        raise TaskFileError(f"task file: {where}: a refixture's parts must be a non-empty list of part names")
+    try:
+        motion = np.asarray(_field(raw, "motion", where), dtype=np.float64)
+        seconds = float(_field(raw, "seconds", where))
+    except (TypeError, ValueError):
+        raise TaskFileError(f"task file: {where}: a refixture's motion must be a 4x4 matrix of numbers "
+                            "and its seconds a number") from None
+    if not is_rigid(motion):
+        raise TaskFileError(f"task file: {where}.motion must be a rigid motion (4x4, an orthonormal rotation "
+                            f"of determinant +1, last row 0 0 0 1), got {np.round(motion, 4).tolist()}")
+    if not (np.isfinite(seconds) and seconds >= 0):
+        raise TaskFileError(f"task file: {where}.seconds must be a number >= 0, got {seconds!r}")
+    if raw.get("segments"):
+        raise TaskFileError(f"task file: {where}: a refixture has no segments (the arm waits at home)")
+    return TaskStep(int(_field(raw, "index", where)), str(raw.get("part") or parts[0]), tuple(parts),
+                    bool(_field(raw, "reachable", where)), str(raw.get("reason", "")),
+                    kind=StepKind.REFIXTURE, motion=motion, seconds=seconds)
+
+
 def task_from_dict(data) -> Task:
     """The :class:`Task` of a parsed ``glare.task/1`` document.
 
@@ -148,6 +196,13 @@ def task_from_dict(data) -> Task:
     steps = []
     for i, raw in enumerate(_field(data, "steps", "the task")):
         where = f"steps[{i}]"
+        try:
+            kind = StepKind(raw.get("kind", StepKind.MOVE.value) if isinstance(raw, dict) else StepKind.MOVE.value)
+        except ValueError as exc:
+            raise TaskFileError(f"task file: {where}: {exc}; a step is 'move' or 'refixture'") from None
+        if kind is StepKind.REFIXTURE:
+            steps.append(_refixture(raw, where))
+            continue
         segments = tuple(_segment(g, len(names), f"{where}.segments[{k}]")
                          for k, g in enumerate(_field(raw, "segments", where)))
         steps.append(TaskStep(int(_field(raw, "index", where)), str(_field(raw, "part", where)),

@@ -15,7 +15,7 @@ import numpy as np
 from .assembly import readonly
 from .hand import Hand
 
-__all__ = ["SegmentKind", "Gripper", "TaskOrder", "Segment", "TaskStep", "Task"]
+__all__ = ["SegmentKind", "Gripper", "TaskOrder", "StepKind", "Segment", "TaskStep", "Task", "is_rigid"]
 
 
 class SegmentKind(enum.StrEnum):
@@ -36,6 +36,22 @@ class Gripper(enum.StrEnum):
 class TaskOrder(enum.StrEnum):
     ASSEMBLY = "assembly"
     DISASSEMBLY = "disassembly"
+
+
+class StepKind(enum.StrEnum):
+    MOVE = "move"            # the arm moves one plan step's parts
+    REFIXTURE = "refixture"  # the parts in place are turned as one body and set back on the fixture
+
+
+def is_rigid(motion: np.ndarray, tol: float = 1e-6) -> bool:
+    """Whether `motion` (4, 4) is a proper rigid motion: an orthonormal rotation of
+    determinant +1 (within `tol`), a finite translation and the row ``[0, 0, 0, 1]``."""
+    m = np.asarray(motion, dtype=np.float64)
+    if m.shape != (4, 4) or not np.isfinite(m).all():
+        return False
+    r = m[:3, :3]
+    return (np.allclose(r.T @ r, np.eye(3), atol=tol) and abs(np.linalg.det(r) - 1.0) < tol
+            and np.allclose(m[3], [0.0, 0.0, 0.0, 1.0], atol=tol))
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,15 +93,17 @@ class Segment:
 
 @dataclass(frozen=True, eq=False)
 class TaskStep:
-    """The motions that move one plan step's parts.
+    """The motions that move one plan step's parts, or a turn of the parts in place.
 
     Attributes
     ----------
     index : int
         Position in the task's order, from 0.
     part : str
-        The part the hand holds; `parts` are all the step moves (a group moves as one).
+        The part the hand holds; `parts` are all the step moves (a group moves as one). For a
+        refixture, the part the fixture clamps (or the first of `parts`).
     parts : tuple of str
+        For a refixture: every part in place, turned as one body.
     reachable : bool
         False when the arm cannot do the step; `reason` says why and `segments` is empty.
     reason : str
@@ -98,6 +116,15 @@ class TaskStep:
         The jaws' opening at the grasp (0 for suction and screwdriver), assembly units; they
         open to the hand's ``open_width(width)`` when the gripper is open.
     segments : tuple of Segment
+        Empty for a refixture (the arm waits at home meanwhile).
+    kind : StepKind
+        ``move``, or ``refixture``: `parts` are turned by `motion` and set back on the fixture
+        (a person or a turnover station), in `seconds`.
+    motion : (4, 4) float
+        For a refixture, the rigid motion applied to `parts` where they stand (translation in
+        assembly units); identity for a move.
+    seconds : float
+        For a refixture, how long the turn takes (the cell file's ``[fixture] refixture_s``).
     """
 
     index: int
@@ -108,16 +135,27 @@ class TaskStep:
     feeder: np.ndarray | None = None
     width: float = 0.0
     segments: tuple[Segment, ...] = ()
+    kind: StepKind = StepKind.MOVE
+    motion: np.ndarray | None = None
+    seconds: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "parts", tuple(self.parts) or (self.part,))
         feeder = np.eye(4) if self.feeder is None else self.feeder
         object.__setattr__(self, "feeder", readonly(feeder, np.float64).reshape(4, 4))
         object.__setattr__(self, "segments", tuple(self.segments))
+        object.__setattr__(self, "kind", StepKind(self.kind))
+        motion = np.eye(4) if self.motion is None else self.motion
+        object.__setattr__(self, "motion", readonly(motion, np.float64).reshape(4, 4))
+        object.__setattr__(self, "seconds", float(self.seconds))
+
+    @property
+    def refixture(self) -> bool:
+        return self.kind is StepKind.REFIXTURE
 
     @property
     def duration(self) -> float:
-        return sum(s.duration for s in self.segments)
+        return sum(s.duration for s in self.segments) + self.seconds
 
 
 @dataclass(frozen=True)
@@ -133,9 +171,9 @@ class Task:
         The arm's base frame in the assembly frame, translation in `units`.
     order : TaskOrder
     steps : tuple of TaskStep
-        In the task's order.
+        In the task's order; refixtures among them.
     robot_time_s : float
-        Sum of every segment's duration plus the tool changes.
+        Sum of every step's duration (segments, refixtures) plus the tool changes.
     tool_change_s : float
         Of that, the tool changes (the cell file's time per change).
     table_estimate_s : float or None
@@ -169,6 +207,15 @@ class Task:
     def executable(self) -> bool:
         """Every step reachable."""
         return all(s.reachable for s in self.steps)
+
+    @property
+    def moves(self) -> list[TaskStep]:
+        """The steps that move a plan step's parts (not the refixtures)."""
+        return [s for s in self.steps if not s.refixture]
+
+    @property
+    def refixtures(self) -> list[TaskStep]:
+        return [s for s in self.steps if s.refixture]
 
     @property
     def unreachable(self) -> list[TaskStep]:

@@ -112,6 +112,9 @@ class Robot:
     approach_distance : float
         Standoff along the removal direction from which the final approach starts.
     twist_s_per_turn, default_turns : float
+    refixture_s : float
+        Seconds to turn the parts in place over and set them back on the cell's fixture
+        (``[fixture] refixture_s``: a person or a turnover station; :mod:`glare.cell.task`).
     put_down : (3,) float or None
         The one put-down location, or None when a tray is used.
     tray : (k, 3) float or None
@@ -138,6 +141,7 @@ class Robot:
     retract: MotionProfile
     twist_s_per_turn: float
     default_turns: float
+    refixture_s: float = 20.0
     put_down: tuple[float, float, float] | None = None
     tray: tuple[tuple[float, float, float], ...] | None = None
     tray_grid: tuple[tuple[float, float, float], tuple[float, float], int] | None = None
@@ -289,6 +293,15 @@ def _put_down(data: dict, source: str) -> dict:
     return {"tray_grid": (origin, (float(pitch[0]), float(pitch[1])), columns)}
 
 
+def _refixture_s(data: dict, source: str) -> float:
+    fixture = data.get("fixture", {})
+    if not isinstance(fixture, dict):
+        raise ConfigError(_where(source, "fixture must be a table ([fixture])"))
+    if "refixture_s" not in fixture:
+        return Robot.refixture_s
+    return _number(fixture, "refixture_s", source, "fixture.")
+
+
 def robot_from_dict(data: dict, source: str = "") -> Robot:
     """Validate a parsed robot TOML document and build the :class:`Robot`.
 
@@ -338,6 +351,7 @@ def robot_from_dict(data: dict, source: str = "") -> Robot:
         retract=_profile(motion, "retract", source),
         twist_s_per_turn=_number(twist, "s_per_turn", source, "twist."),
         default_turns=_number(twist, "default_turns", source, "twist."),
+        refixture_s=_refixture_s(data, source),
         source=source,
         cell=cell_from_dict(data, source),
         **_put_down(data, source),

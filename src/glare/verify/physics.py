@@ -544,13 +544,26 @@ def replay(assembly: Assembly, task: Task, *, allowance: float | None = None, ke
     rest: dict[frozenset, float] = {}
 
     # Where parts are and what is in place, at the start.
-    moved_by_task = {p for s in task.steps if s.segments for p in s.parts}
-    feeder = {p: np.asarray(s.feeder, dtype=np.float64) for s in task.steps for p in s.parts}  # (4, 4) each
+    moves = [s for s in task.steps if not s.refixture]
+    moved_by_task = {p for s in moves if s.segments for p in s.parts}
+    feeder = {p: np.asarray(s.feeder, dtype=np.float64) for s in moves for p in s.parts}  # (4, 4) each
     poses = {name: np.eye(4) for name in names}  # relative to the assembled pose, world units
+
+    def turns_after(name: str, position: int) -> np.ndarray:
+        """(4, 4): the task's refixtures after step `position` (of task.steps) that turn
+        `name`, composed: in an assembly task they bring it to its assembled pose."""
+        out = np.eye(4)
+        for s in task.steps[position + 1:]:
+            if s.refixture and name in s.parts:
+                out = np.asarray(s.motion, dtype=np.float64) @ out
+        return out
+
     if task.order.value == "assembly":
         placed = {n for n in names if n not in moved_by_task}
         for n in moved_by_task:
             poses[n] = feeder[n].copy()
+        for n in placed:  # the fixture's parts, where the refixtures turn them back to assembled
+            poses[n] = np.linalg.inv(turns_after(n, -1))
     else:
         placed = set(names)
     for n in placed:
@@ -573,6 +586,13 @@ def replay(assembly: Assembly, task: Task, *, allowance: float | None = None, ke
         data.mocap_pos[mocap] = local[:3, 3] * metres
         data.mocap_quat[mocap] = _quat(local[:3, :3])
 
+    def place_part(name: str) -> None:
+        # The part's mesh is written in the base frame: its body moves by the pose conjugated into it.
+        place_mocap(part_mocap[name], poses[name] @ base)
+
+    for n in placed:
+        place_part(n)
+
     def exact_depth(g: int, part: str, carried_pose) -> float | None:
         """Exact depth of mover geom `g` into `part`, or None when it cannot be measured."""
         import manifold3d
@@ -581,6 +601,8 @@ def replay(assembly: Assembly, task: Task, *, allowance: float | None = None, ke
         q = solids[part]
         if q.manifold is None:
             return None
+        # The part in place where it stands (turned by a refixture, or as assembled).
+        obstacle = q.manifold if np.allclose(poses[part], np.eye(4)) else q.manifold.transform(poses[part][:3, :4])
         if kind == "part":
             m = solids[name]
             if m.manifold is None:
@@ -606,7 +628,7 @@ def replay(assembly: Assembly, task: Task, *, allowance: float | None = None, ke
                     return None
                 moved = made.transform(pose[:3, :4])
             share = 0.0
-        overlap = moved ^ q.manifold
+        overlap = moved ^ obstacle
         gain = overlap.volume() - share
         if gain <= 0:
             return 0.0
@@ -616,15 +638,36 @@ def replay(assembly: Assembly, task: Task, *, allowance: float | None = None, ke
     problems += [f"step {s.index} ({s.part}) unreachable: {s.reason}" for s in task.steps if not s.reachable]
     frames_all = []
     clock, checked = 0.0, 0
-    total = sum(g.duration for s in task.steps for g in s.segments)
+    total = sum(s.duration for s in task.steps)
     next_frames = list(np.linspace(0.0, total, keep_frames)) if total > 0 and keep_frames > 1 else []
     carried: dict[str, np.ndarray] = {}  # part -> its pose in the flange frame
     mounted = None
 
-    def expected(name: str) -> np.ndarray:
-        return feeder[name] if task.order.value == "disassembly" else np.eye(4)
+    def expected(name: str, position: int) -> np.ndarray:
+        """Where the task puts `name` as it lets go of it at step `position`: on the table in a
+        disassembly; in an assembly, where the later refixtures bring it to its assembled pose."""
+        return feeder[name] if task.order.value == "disassembly" else np.linalg.inv(turns_after(name, position))
 
-    for step in task.steps:
+    for position, step in enumerate(task.steps):
+        if step.refixture:
+            # The parts in place turned as one body; nothing else moves (the arm waits).
+            if carried:
+                problems.append(f"step {step.index}: the parts are turned while the hand holds {sorted(carried)}")
+            named = set(step.parts)
+            if named != placed:
+                missing, extra = sorted(placed - named), sorted(named - placed)
+                problems.append(f"step {step.index}: the refixture turns {extra or 'no part'} not in place "
+                                f"and leaves {missing or 'no part'} in place unturned")
+            motion = np.asarray(step.motion, dtype=np.float64)
+            for name in sorted(named & placed):
+                poses[name] = motion @ poses[name]
+                place_part(name)
+            clock += step.seconds
+            mujoco.mj_kinematics(model, data)
+            while next_frames and next_frames[0] <= clock + 1e-9:
+                next_frames.pop(0)
+                frames_all.append(_frame(model, data, role, mounted, base, metres, poses, clock))
+            continue
         for segment in step.segments:
             closed = segment.gripper.value == "closed"
             hand = hands[segment.tool]
@@ -663,11 +706,7 @@ def replay(assembly: Assembly, task: Task, *, allowance: float | None = None, ke
                     for name in list(carried):
                         poses[name] = f @ carried[name]
                         # Compare where its box corners are with where the task puts them.
-                        corners = np.array([solids[name].lo, solids[name].hi])
-                        box = np.array([[x, y, z] for x in corners[:, 0] for y in corners[:, 1] for z in corners[:, 2]])
-                        want = box @ expected(name)[:3, :3].T + expected(name)[:3, 3]
-                        now = box @ poses[name][:3, :3].T + poses[name][:3, 3]
-                        off = float(np.linalg.norm(now - want, axis=1).max())
+                        off = _box_offset(solids[name], poses[name], expected(name, position))
                         if off > _PLACEMENT_TOL_MM / mm:
                             misplaced.append((name, off))
                         if task.order.value == "assembly":
@@ -678,7 +717,7 @@ def replay(assembly: Assembly, task: Task, *, allowance: float | None = None, ke
                         del carried[name]
                 for name, local in carried.items():
                     poses[name] = f @ local
-                    place_mocap(part_mocap[name], poses[name])
+                    place_part(name)
                 tcp = f.copy()
                 tcp[:3, 3] += f[:3, 2] * hand.flange_offset
                 for key, mocap in hand_mocap.items():
@@ -715,8 +754,23 @@ def replay(assembly: Assembly, task: Task, *, allowance: float | None = None, ke
     for name in names:
         if name in carried:
             problems.append(f"{name} is still in the hand at the end")
+    if task.order.value == "assembly":
+        # Every part in place ends at its assembled pose: after the turns back, too.
+        for name in sorted(placed):
+            off = _box_offset(solids[name], poses[name], np.eye(4))
+            if off > _PLACEMENT_TOL_MM / mm and name not in {m for m, _ in misplaced}:
+                misplaced.append((name, off))
     ok = not (touches or misplaced or problems)
     return ReplayReport(ok, tuple(touches), tuple(misplaced), tuple(problems), tuple(frames_all), clock, checked)
+
+
+def _box_offset(solid, pose: np.ndarray, want: np.ndarray) -> float:
+    """How far the corners of `solid`'s box, moved by `pose` (4, 4), lie from where `want` (4, 4)
+    puts them, at most (assembly units)."""
+    corners = np.array([solid.lo, solid.hi])
+    box = np.array([[x, y, z] for x in corners[:, 0] for y in corners[:, 1] for z in corners[:, 2]])
+    now = box @ pose[:3, :3].T + pose[:3, 3]
+    return float(np.linalg.norm(now - (box @ want[:3, :3].T + want[:3, 3]), axis=1).max())
 
 
 def _frame(model, data, role, mounted, base, metres, poses, now_s) -> ReplayFrame:
