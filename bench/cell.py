@@ -73,8 +73,9 @@ def _measure(name: str, source) -> dict:
         row.update(status="refused", reason=str(exc), run_s=time.perf_counter() - t0)
         return row
     task = result.task
-    row.update(status="ok", parts=len(result.assembly), steps=len(task.steps),
-               reachable=sum(s.reachable for s in task.steps), executable=bool(result.final.executable),
+    row.update(status="ok", parts=len(result.assembly), steps=len(task.moves),
+               reachable=sum(s.reachable for s in task.moves), executable=bool(result.final.executable),
+               refixtures=[s.reason for s in task.refixtures],
                unreachable=[f"{s.part}: {s.reason}" for s in task.unreachable],
                robot_time_s=task.robot_time_s, table_estimate_s=task.table_estimate_s,
                tool_change_s=task.tool_change_s, max_speed_share=_max_speed_share(task),

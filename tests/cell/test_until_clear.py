@@ -78,7 +78,12 @@ def test_a_removal_into_the_fixture_is_refused_as_such():
     step = next(s for s in task.steps if s.part == "target")
     assert not step.reachable
     # (The fixture shrinks by the 0.5 mm allowance, as for the hand: a part may rest on it.)
-    assert step.reason == "removal: target goes into the fixture after 0.5 mm along (0, 0, -1)"
+    # Nor does turning the parts over help: the post only stands on the fixture, nothing in
+    # place holds it upside down.
+    assert step.reason == ("removal: target goes into the fixture after 0.5 mm along (0, 0, -1); no refixture "
+                           "helps (no turn keeps the parts in place together: target would fall out (nothing "
+                           "holds it turned with its (0, 0, -1) up))")
+    assert not task.refixtures
     assert planned.executable is False
     # Lifted off it instead, the same post is fine.
     assert build_task(wall_scene(TOP)[1], assembly, layout(), default_robot())[0].executable

@@ -53,3 +53,56 @@ def test_malformed_files_say_what(edit, match):
 def test_missing_file(tmp_path):
     with pytest.raises(TaskFileError, match="does not exist"):
         read_task(tmp_path / "none.json")
+
+
+def _turn() -> np.ndarray:
+    """A half turn about x, then 50 mm up: a refixture's motion."""
+    motion = np.diag([1.0, -1.0, -1.0, 1.0])
+    motion[2, 3] = 50.0
+    return motion
+
+
+def _with_refixture() -> Task:
+    task = _task()
+    turn = TaskStep(2, "a", ("a", "b"), True, "turned a half turn about (1, 0, 0) so that b leaves upwards",
+                    kind="refixture", motion=_turn(), seconds=20.0)
+    return Task(task.arm, task.joint_names, task.base, task.order, task.steps + (turn,), 20.5,
+                assembly=task.assembly, hands=task.hands)
+
+
+def test_a_refixture_round_trips(tmp_path):
+    task = _with_refixture()
+    back = read_task(write_task(task, tmp_path / "t.json"))
+    turn = back.steps[2]
+    assert turn.refixture and turn.kind.value == "refixture" and turn.parts == ("a", "b")
+    assert np.allclose(turn.motion, _turn()) and turn.seconds == 20.0 and turn.segments == ()
+    assert turn.reason == task.steps[2].reason and turn.duration == 20.0
+    assert [s.part for s in back.moves] == ["a", "b"] and len(back.refixtures) == 1
+    assert not back.steps[0].refixture and np.allclose(back.steps[0].motion, np.eye(4))
+    data = json.loads((tmp_path / "t.json").read_text())
+    assert data["steps"][2]["kind"] == "refixture" and data["steps"][0]["kind"] == "move"
+
+
+def test_files_without_step_kinds_still_read():
+    data = task_to_dict(_task())
+    for step in data["steps"]:
+        del step["kind"]
+    back = task_from_dict(data)
+    assert [s.kind.value for s in back.steps] == ["move", "move"] and not back.refixtures
+
+
+@pytest.mark.parametrize("edit, match", [
+    (lambda s: s.update(kind="teleport"), "'move' or 'refixture'"),
+    (lambda s: s.update(motion=(np.diag([2.0, 1.0, 1.0, 1.0])).tolist()), "rigid motion"),
+    (lambda s: s.update(motion=np.diag([-1.0, 1.0, 1.0, 1.0]).tolist()), "rigid motion"),  # a mirror
+    (lambda s: s.update(motion=[[1, 0, 0], [0, 1, 0], [0, 0, 1]]), "rigid motion"),
+    (lambda s: s.pop("motion"), "'motion'"),
+    (lambda s: s.update(seconds=-1.0), "seconds must be a number >= 0"),
+    (lambda s: s.update(parts=[]), "non-empty list"),
+    (lambda s: s.update(segments=[{"kind": "transfer"}]), "has no segments"),
+])
+def test_malformed_refixtures_say_what(edit, match):
+    data = task_to_dict(_with_refixture())
+    edit(data["steps"][2])
+    with pytest.raises(TaskFileError, match=match):
+        task_from_dict(data)

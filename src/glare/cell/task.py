@@ -884,7 +884,10 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
     for step in sequence:
         pose = pose_of(step)
         if pose is not None and pose is not current:
-            refixture(pose)
+            if np.array_equal(pose.work, current.work):
+                current = pose  # the same pose: fewer parts left to stand in the arm's way
+            else:
+                refixture(pose)
         index = len(task_steps)
         paths = chosen[step.part]
         feeder = paths.feeder_pose if isinstance(paths, _Paths) else builder.feeders.get(step.part, np.eye(4))
@@ -939,7 +942,7 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
         present = present | set(step.parts) if order is TaskOrder.ASSEMBLY else present - set(step.parts)
     # Back home at the end, clear of what is left in place; an assembly turned back as assembled.
     left = [p for p in assembly.names if p in present]
-    if order is TaskOrder.ASSEMBLY and current is not builder:
+    if order is TaskOrder.ASSEMBLY and not np.array_equal(current.work, builder.work):
         refixture(builder)
     elif not np.allclose(q_cur, arm.home):
         reason = _home(current, task_steps, q_cur, left, plan.hand(tool_cur), jaws, timings)
@@ -1260,7 +1263,7 @@ class _Turns:
             names = sorted(p for u in pending for p in u)
             more = f" and {len(names) - 3} more" if len(names) > 3 else ""
             why = (f"{', '.join(names[:3])}{more} would fall out (nothing holds "
-                   f"{'it' if len(names) == 1 else 'them'} with ({shown[0]:g}, {shown[1]:g}, {shown[2]:g}) up)"
+                   f"{'it' if len(names) == 1 else 'them'} turned with its ({shown[0]:g}, {shown[1]:g}, {shown[2]:g}) up)"
                    if pending else "")
         self._stable[key] = why
         return why
@@ -1268,9 +1271,11 @@ class _Turns:
     def builder(self, rotation: np.ndarray, in_place: Sequence[str], why: str) -> _Builder:
         """The cell with the parts `in_place` turned by `rotation` (3, 3) from their assembled
         pose and set back on the fixture: lowest point on its top, centred on its footprint."""
-        if np.allclose(rotation, np.eye(3)):
-            return self.root  # back as assembled: the pose the cell was laid out for
-        key = (rotation.tobytes(), frozenset(in_place))
+        key = (rotation.tobytes(), frozenset(in_place), why)
+        if key not in self._builders and np.allclose(rotation, np.eye(3)):
+            # Back as assembled: the pose the cell was laid out for, the same obstacles.
+            self._builders[key] = copy.copy(self.root)
+            self._builders[key].why = why
         if key not in self._builders:
             vertices = np.vstack([self.root.original.part(p).vertices for p in in_place]) @ rotation.T
             lo, hi = vertices.min(axis=0), vertices.max(axis=0)
@@ -1297,8 +1302,8 @@ class _Turns:
                 refused.append(why)
                 continue
             leaves = "upwards" if up_along > 1 - 1e-9 else ("up" if up_along > 1e-9 else "sideways")
-            turned = self.builder(rotation, in_place, f"turned {_turn_name(rotation)} so that {step.part} "
-                                                      f"leaves {leaves}")
+            turn = _turn_name(rotation @ current.work[:3, :3].T)  # from the pose they stand in
+            turned = self.builder(rotation, in_place, f"turned {turn} so that {step.part} leaves {leaves}")
             feasible, now = 0, set(in_place)
             for later in rest:
                 if later.part == self.plan.fixture:

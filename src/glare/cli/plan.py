@@ -342,10 +342,14 @@ def task_lines(task) -> list[str]:
     """What a task says, a line each: the steps the arm cannot do and why, then the robot time."""
     lines = [f"step {s.index} ({s.part}) unreachable: {s.reason}" for s in task.unreachable]
     estimate = "" if task.table_estimate_s is None else f"; table estimate {task.table_estimate_s:.1f} s"
-    reachable = sum(s.reachable for s in task.steps)
-    lines.append(f"{task.arm}, {task.order.value}: {reachable} of {len(task.steps)} steps reachable, "
+    lines += [f"step {s.index}: refixture, {s.reason} ({s.seconds:.0f} s)" for s in task.refixtures]
+    reachable = sum(s.reachable for s in task.moves)
+    turns = task.refixtures
+    turned = f", {sum(s.seconds for s in turns):.1f} s of {len(turns)} refixture(s)" if turns else ""
+    lines.append(f"{task.arm}, {task.order.value}: {reachable} of {len(task.moves)} steps reachable, "
                  f"{'executable' if task.executable else 'not executable'}; robot time "
-                 f"{task.robot_time_s:.1f} s (trajectories, {task.tool_change_s:.1f} s of tool changes){estimate}")
+                 f"{task.robot_time_s:.1f} s (trajectories, {task.tool_change_s:.1f} s of tool changes{turned})"
+                 f"{estimate}")
     return lines
 
 

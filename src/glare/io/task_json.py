@@ -156,9 +156,9 @@ def _refixture(raw: dict, where: str) -> TaskStep:
     parts = _field(raw, "parts", where)
     if not isinstance(parts, list) or not parts or not all(isinstance(p, str) for p in parts):
         raise TaskFileError(f"task file: {where}: a refixture's parts must be a non-empty list of part names")
+    motion, seconds = _field(raw, "motion", where), _field(raw, "seconds", where)
     try:
-        motion = np.asarray(_field(raw, "motion", where), dtype=np.float64)
-        seconds = float(_field(raw, "seconds", where))
+        motion, seconds = np.asarray(motion, dtype=np.float64), float(seconds)
     except (TypeError, ValueError):
         raise TaskFileError(f"task file: {where}: a refixture's motion must be a 4x4 matrix of numbers "
                             "and its seconds a number") from None
