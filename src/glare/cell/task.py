@@ -18,7 +18,7 @@ must reach, by inverse kinematics within the joint limits (:meth:`glare.cell.arm
   which clears the whole assembly's extent so that any order may run it); the transfer
   takes over there, and the insertion of an assembly task starts there. A removal that
   drives the part into the fixture or the table before it is clear is refused as such:
-  no grasp or order changes it;
+  no grasp or order changes it, a turn of the parts in place may (re-fixturing, below);
 - the same approach onto the part's feeder pose on the put-down table.
 
 Along these Cartesian paths IK is seeded with the previous point, so the joints move
@@ -74,6 +74,22 @@ or under the whole bounds where there are none (:meth:`_Builder._stands_on`). A 
 drives a part into it (or into the table) is refused as such: planned with the cell
 (:func:`glare.run`), the planner takes such a direction only where no other part or
 direction can go first.
+
+Re-fixturing
+------------
+A step whose removal can only leave into the fixture or the table (a screw driven in from
+underneath) is tried with the parts still in place turned as one rigid body (:class:`_Turns`):
+an axis-aligned orientation in which its direction points up (or level), set back with its
+lowest point on the fixture's top, centred on it. The orientation is one the parts in place
+are stable in by the planner's rule (:mod:`glare.planning.stability`, from the part the
+fixture clamps: a part that would fall out as they turn refuses it, with the reason), and
+of those the one in which most remaining steps leave clear of the cell, the step itself
+reached. The task gains a ``refixture`` step there (the arm goes home first, out of the way;
+the turn takes the robot file's ``[fixture] refixture_s``), and every later step is checked,
+planned and timed in the turned pose; a later step that leaves into the cell there may turn
+them again. An assembly task runs the turns backwards: it starts in the last pose, inserts
+the parts there and turns the parts back, ending as assembled. A feeder pose stays the motion
+from a part's assembled pose to the table, so the table's layout does not change.
 """
 
 from __future__ import annotations
@@ -94,7 +110,7 @@ from ..model.task import Gripper, Segment, SegmentKind, StepKind, Task, TaskOrde
 from ..optimization.cost import sequence_cost
 from ..optimization.robot import Robot
 from ..tolerances import mm_per_unit
-from .arm import Arm, flange_pose
+from .arm import Arm, Obstacle, flange_pose
 from .layout import CellLayout, footprint
 from .motion import Trajectory, dwell, plan_transfer, time_path
 
@@ -352,11 +368,18 @@ class _Builder:
 
         Shares the arm, the slabs and the table's layout; only the parts in place become
         obstacles (a part already gone is never in the way again)."""
+        import coal
+
         out = copy.copy(self.root)
         out.work, out.why = np.asarray(work, dtype=np.float64), why
         out.assembly = self.original.transformed(out.work)
-        out.parts = {p.name: self.arm.obstacle_mesh(p.name, p.vertices, p.triangles)
-                     for p in out.assembly.parts if p.name in set(in_place)}
+        # The root's meshes, placed by the turn: no new bounding-volume trees.
+        placed = coal.Transform3s(out.work[:3, :3], out.work[:3, 3] * self.arm.scale)
+        out.parts = {}
+        for name in in_place:
+            v = out.assembly.part(name).vertices * self.arm.scale
+            out.parts[name] = Obstacle(name, self.root.parts[name].geometry, placed,
+                                       np.array([v.min(axis=0), v.max(axis=0)]))
         out._clearances = {}
         return out
 
@@ -1197,8 +1220,9 @@ class _Turns:
     """Refixtures: where a step's removal can only leave into the fixture or the table, the
     parts in place turned as one rigid body and set back on the fixture.
 
-    Of the axis-aligned orientations that point the step's direction up (or level, away from
-    the fixture's top), those the parts in place are stable in are ranked by how many of the
+    Of the axis-aligned orientations that point the step's direction up (or, where the parts
+    in place are stable in none of those, level: out sideways above the fixture's top), those
+    the parts in place are stable in are ranked by how many of the
     remaining steps then leave clear of the cell (:meth:`_Builder.until_clear`), then by how
     straight up the step leaves, then by the smaller turn from the pose they stand in, then
     in :data:`_ORIENTATIONS`' order; the step is reached in full in the best few
@@ -1293,9 +1317,13 @@ class _Turns:
         d = np.asarray(step.direction, dtype=np.float64)
         d = d / np.linalg.norm(d)
         ranked, refused = [], []
+        # Up first; level (out sideways, above the fixture's top) only where no upward turn is stable.
+        ups = [float((r @ d)[2]) for r in _ORIENTATIONS]
+        upward = [k for k, z in enumerate(ups) if z > 1e-9 and not self.unstable(_ORIENTATIONS[k].T @ [0.0, 0.0, 1.0],
+                                                                                   in_place)]
         for k, rotation in enumerate(_ORIENTATIONS):
-            up_along = float((rotation @ d)[2])
-            if up_along < -1e-9 or np.allclose(rotation, current.work[:3, :3]):
+            up_along = ups[k]
+            if up_along < -1e-9 or np.allclose(rotation, current.work[:3, :3]) or (upward and up_along <= 1e-9):
                 continue
             why = self.unstable(rotation.T @ [0.0, 0.0, 1.0], in_place)
             if why:

@@ -14,7 +14,8 @@ def _add_simulate(sub) -> None:
     p = sub.add_parser(
         "simulate", help="replay a glare.task/1 robot program in MuJoCo and check it",
         description="Replay TASK on ASSEMBLY in MuJoCo, headless: the arm follows the joint trajectories and a part "
-                    "is welded to the hand while the gripper is closed. Exits 0 only when every step is reachable, "
+                    "is welded to the hand while the gripper is closed; at a refixture step the parts in place are turned "
+                    "by the task's motion. Exits 0 only when every step is reachable, "
                     "no arm link, hand or carried part goes into a part in place deeper than the allowance (MuJoCo's "
                     "contacts, measured exactly on the meshes), and every part ends where the task puts it; else 1. "
                     "Needs the extras [sim] and [robot].",

@@ -420,6 +420,13 @@ def replay(assembly: Assembly, task: Task, *, allowance: float | None = None, ke
     gained over what the pair shares at rest, over its surface) and only that decides. Parts
     on the put-down table are not obstacles.
 
+    At a ``refixture`` step the parts in place are moved by its motion where they stand (the
+    step must name exactly the parts in place, with nothing in the hand) and the replay goes
+    on; in an assembly task the parts in place at the start stand where the task's turns bring
+    them back to their assembled pose. Each part let go must lie where the task puts it (in
+    an assembly, where the later turns bring it to its assembled pose), and every part in place
+    at the end of an assembly at its assembled pose.
+
     Parameters
     ----------
     assembly : Assembly
