@@ -566,8 +566,10 @@ def replay(assembly: Assembly, task: Task, *, allowance: float | None = None, ke
         return out
 
     if task.order.value == "assembly":
-        placed = {n for n in names if n not in moved_by_task}
-        for n in moved_by_task:
+        # A part whose step the arm cannot do stays on the table: neither in place nor in the way.
+        on_table = moved_by_task | {p for s in moves if not s.reachable for p in s.parts}
+        placed = {n for n in names if n not in on_table}
+        for n in on_table:
             poses[n] = feeder[n].copy()
         for n in placed:  # the fixture's parts, where the refixtures turn them back to assembled
             poses[n] = np.linalg.inv(turns_after(n, -1))
