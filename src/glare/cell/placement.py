@@ -147,11 +147,11 @@ def build_task_on_best_side(plan: Plan, assembly: Assembly, layout: CellLayout, 
                                    options=options, timings=stages, stability=stability)
     for key, seconds in stages.items():
         timings[key] = timings.get(key, 0.0) + seconds
-    reachable = sum(s.reachable for s in task.steps)
-    reachable_there = sum(s.reachable for s in other.steps)
+    reachable = sum(s.reachable for s in task.moves)
+    reachable_there = sum(s.reachable for s in other.moves)
     if reachable_there <= reachable:
         return task, programmed
     note = (f"cell: the arm stands on {_side_name(sides[best], assembly)} of the assembly, where it does "
-            f"{reachable_there} of {len(other.steps)} steps; on {_side_name(written, assembly)}, as the cell file "
+            f"{reachable_there} of {len(other.moves)} steps; on {_side_name(written, assembly)}, as the cell file "
             f"writes it, {reachable}")
     return other, replace(other_plan, warnings=tuple(other_plan.warnings) + (note,))

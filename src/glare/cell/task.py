@@ -388,7 +388,8 @@ class _Builder:
         if self.work is self.root.work:
             return grasp
         r, t = self.work[:3, :3], self.work[:3, 3]
-        return replace(grasp, contacts=grasp.contacts @ r.T + t, approach=r @ grasp.approach, pose=self.work @ grasp.pose)
+        return replace(grasp, contacts=grasp.contacts @ r.T + t, approach=r @ grasp.approach,
+                       pose=self.work @ grasp.pose)
 
     def direction(self, step: Step) -> np.ndarray:
         """(3,) unit: the step's removal direction in this builder's pose."""
@@ -1207,7 +1208,8 @@ def _turn_name(rotation: np.ndarray) -> str:
         w, v = np.linalg.eigh((rotation + rotation.T) / 2)
         axis = v[:, int(np.argmax(w))]
     else:
-        axis = np.array([rotation[2, 1] - rotation[1, 2], rotation[0, 2] - rotation[2, 0], rotation[1, 0] - rotation[0, 1]])
+        axis = np.array([rotation[2, 1] - rotation[1, 2], rotation[0, 2] - rotation[2, 0],
+                         rotation[1, 0] - rotation[0, 1]])
     axis = axis / np.linalg.norm(axis)
     if angle > 179.999 and axis[np.flatnonzero(np.abs(axis) > 1e-9)[0]] < 0:
         axis = -axis  # a half turn is the same either way round: name the axis along +
@@ -1287,7 +1289,8 @@ class _Turns:
             names = sorted(p for u in pending for p in u)
             more = f" and {len(names) - 3} more" if len(names) > 3 else ""
             why = (f"{', '.join(names[:3])}{more} would fall out (nothing holds "
-                   f"{'it' if len(names) == 1 else 'them'} turned with its ({shown[0]:g}, {shown[1]:g}, {shown[2]:g}) up)"
+                   f"{'it' if len(names) == 1 else 'them'} turned with its "
+                   f"({shown[0]:g}, {shown[1]:g}, {shown[2]:g}) up)"
                    if pending else "")
         self._stable[key] = why
         return why
