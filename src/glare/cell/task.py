@@ -493,8 +493,24 @@ class _Builder:
                 farthest = max(farthest, o_hi[2] - lo[2])
             return names, max(farthest + self.clear, 0.0) if names else 0.0
 
+        moving_bounds = np.array([m.bounds for m in moving])  # (m, 2, 3), metres
+
         def gap(obstacles, t: float) -> float:
-            return min(self.arm.distance(m, d * t, o) for m in moving for o in obstacles)
+            # Exact pairs nearest first by their boxes' gap, a lower bound of theirs: once the
+            # bound of the next pair reaches the least distance found, no pair left is nearer.
+            # (Distances at or under 0 all mean "not clear", whichever is returned.)
+            shifted = moving_bounds + d * t * self.arm.scale
+            others = np.array([o.bounds for o in obstacles])  # (o, 2, 3)
+            apart = np.maximum(0.0, np.maximum(others[None, :, 0] - shifted[:, None, 1],
+                                               shifted[:, None, 0] - others[None, :, 1]))
+            bound = np.linalg.norm(apart, axis=2) / self.arm.scale  # (m, o), assembly units
+            best = np.inf
+            for flat in np.argsort(bound, axis=None, kind="stable"):
+                i, j = divmod(int(flat), len(obstacles))
+                if bound[i, j] >= best:
+                    break
+                best = min(best, self.arm.distance(moving[i], d * t, obstacles[j]))
+            return best
 
         def walk_back(obstacles, start: float) -> float:
             """The least travel from which the parts stay `clear` of `obstacles` up to `start`
