@@ -131,3 +131,27 @@ def test_a_self_tapping_screw_in_a_boss_is_screwed():
     # Nor is a plain head without a drive recess: a pin's or a button's.
     plain = _part(_up(b3d.Cylinder, 6.0, 4.6) + b3d.Pos(0, 0, -16) * _up(b3d.Cylinder, 6.25 / 2.0, 16), "Body")
     assert fastener_shapes(plain, TOLERANCES) == ()
+
+
+def _button_head(s, shaft=True):
+    """An M8 button head screw as the diaphragm pump draws it: a 16 mm head, 0.75 mm of it a
+    cylindrical rim and the rest a dome (a sphere of 11.97 mm radius) to 3.8 mm, round a
+    hexagon socket `s` across flats, 3.1 mm deep; a 29 mm shaft below (or none)."""
+    dome = b3d.Pos(0, 0, 0.75 + 3.06 - 11.97) * b3d.Sphere(11.97)
+    head = _up(b3d.Cylinder, 8.0, 0.75) + (dome & (b3d.Pos(0, 0, 0.75) * _up(b3d.Cylinder, 8.0, 20)))
+    socket = b3d.Pos(0, 0, 0.71) * b3d.extrude(b3d.RegularPolygon(s / 2.0, 6, major_radius=False), 10)
+    if shaft:
+        head += b3d.Pos(0, 0, -29) * _up(b3d.Cylinder, 4.0, 29)
+    return _part(head - socket, "Body")
+
+
+def test_a_button_head_is_measured_over_its_dome_not_read_as_a_set_screw_of_its_rim():
+    # An ISO 7380 drive (5 mm) takes the socket table's reading; a 6.6 mm one (no standard
+    # key's) leaves the round head: the head's height counts its dome's crown inside the
+    # shaft's radius (3.3 mm, not the 3.0 mm of the points outside it, under 0.4 d).
+    (iso,) = fastener_shapes(_button_head(5.0), TOLERANCES)
+    assert (iso.kind, iso.feature, iso.diameter) == (FastenerKind.BOLT, "socket", 8.0)
+    (odd,) = fastener_shapes(_button_head(6.6), TOLERANCES)
+    assert (odd.kind, odd.feature, odd.diameter) == (FastenerKind.BOLT, "round head", 8.0)
+    # The head alone: its 0.75 mm rim is no M16 set screw, its socket lies beyond the rim.
+    assert fastener_shapes(_button_head(6.6, shaft=False), TOLERANCES) == ()

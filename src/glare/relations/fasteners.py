@@ -401,14 +401,20 @@ def _bolt(cylinders, polygons, t_all, r_all, tolerances, recess):
         if beside.any():
             continue   # material wider than the shaft along it: a stepped part, not a screw
         if above.any() == below.any():
-            # No head (or one at each end): a set screw has a socket at one end.
+            # No head (or one at each end): a set screw has a socket at one end, sunk in its
+            # own shaft (no deeper than the shaft is long: a head's short rim with the head's
+            # socket beyond it is no set screw).
             sockets = [p for p in polygons if not p.outer and p.sides == 6
+                       and p.interval[1] - p.interval[0] <= hi - lo + eps
                        and _matches(p.across, SET_SCREW_S.get(d, ()), tolerances)]
             if not above.any() and sockets:
                 return FastenerKind.SET_SCREW, "socket", d
             continue
         head = above if above.any() else below
-        t_head = t_all[head]
+        # The head is all that lies beyond the shaft's end, its crown narrower than the shaft
+        # included (a button head's dome round its socket).
+        beyond = t_all >= hi - eps if above.any() else t_all <= lo + eps
+        t_head = t_all[beyond]
         head_lo, head_hi = float(t_head.min()), float(t_head.max())
         for p in polygons:
             inside = p.interval[1] >= head_lo - eps and p.interval[0] <= head_hi + eps
