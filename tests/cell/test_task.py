@@ -12,7 +12,7 @@ pytest.importorskip("pinocchio")
 pytest.importorskip("toppra")
 
 from glare.cell.arm import Arm, flange_pose  # noqa: E402
-from glare.cell.task import build_task, feeder_poses  # noqa: E402
+from glare.cell.task import TaskOptions, build_task, feeder_poses, put_down_layout  # noqa: E402
 from glare.errors import ConfigError, InputError  # noqa: E402
 from glare.io.task_json import read_task, write_task  # noqa: E402
 from glare.model.assembly import Assembly  # noqa: E402
@@ -254,3 +254,85 @@ def test_grasps_whose_hand_dips_into_the_fixture_spend_no_tries():
     # Offered only the grasps into the fixture, they are tried (one must say why) and fail.
     task, planned = build_task(plan, assembly, layout(), default_robot(), grasps=lambda step, in_place: low[1:])
     assert not next(s for s in task.steps if s.part == "target").reachable
+
+
+def _blocks(n: int) -> tuple[Assembly, list[Step]]:
+    """`n` 40 x 30 x 20 mm blocks stacked on the fixture, each lifted off from above."""
+    parts = tuple(box(f"p{k:02d}", [-20, -15, 20 * k], [20, 15, 20 * k + 20]) for k in range(n))
+    steps = [Step(n - 1 - k, f"p{k:02d}", 0, "free", (0, 0, 1), 20.0, tool="gripper",
+                  grasp=grasp([0.0, 0.0, 20 * k + 10.0], [0, 0, -1], [0, 1, 0], width=30.0))
+             for k in reversed(range(n))]
+    return Assembly("blocks", parts), steps
+
+
+def _table_box(slab):
+    half = np.asarray(slab.size[:2]) / 2
+    return np.asarray(slab.position[:2]) - half, np.asarray(slab.position[:2]) + half
+
+
+def test_a_table_too_small_grows_away_from_the_assembly_and_holds_every_part():
+    # 40 blocks with the Franka Hand's fingers beside each (76 x 44 mm slots): the 300 x 200 mm
+    # table holds 6 rows of 3 at most. Asked to, it grows; its edges towards the assembly stay.
+    assembly, steps = _blocks(40)
+    hands = (ParallelGripper(),)
+    with pytest.raises(ConfigError, match=r"do not fit the put-down table \(300 x 200 mm\).*enlarge \[putdown\]"):
+        put_down_layout(assembly, steps, layout(), 1.0, hands)
+    seen = []
+    slots, table = put_down_layout(assembly, steps, layout(), 1.0, hands,
+                                   reaches=lambda step, pose: seen.append(step.part) or True)
+    written_lo, written_hi = _table_box(layout().putdown)
+    lo, hi = _table_box(table)
+    assert table.size[0] > 300.0 and table.size[1] >= 200.0 and table.size[2] == 20.0
+    assert hi[0] == pytest.approx(written_hi[0]) and lo[1] == pytest.approx(written_lo[1])  # towards the assembly
+    assert table.position[2] == layout().putdown.position[2]
+    assert sorted(slots) == [s.part for s in sorted(steps, key=lambda s: s.part)]
+    boxes = [(s_lo, s_hi) for _, s_lo, s_hi in slots.values()]
+    for s_lo, s_hi in boxes:  # on the grown table's top, a gap in from its edges
+        assert np.all(s_lo[:2] >= lo + layout().gap - 1e-9) and np.all(s_hi[:2] <= hi - layout().gap + 1e-9)
+    for i, (a_lo, a_hi) in enumerate(boxes):
+        for b_lo, b_hi in boxes[i + 1:]:
+            apart = max(b_lo[0] - a_hi[0], a_lo[0] - b_hi[0], b_lo[1] - a_hi[1], a_lo[1] - b_hi[1])
+            assert apart >= layout().gap - 1e-9
+    for name, (pose, _, _) in slots.items():  # the parts themselves lie `drop` above the top
+        v = assembly.part(name).vertices @ pose[:3, :3].T + pose[:3, 3]
+        assert v[:, 2].min() == pytest.approx(1.0)
+    # Only the slots beyond the written table are asked about the arm's reach.
+    beyond = {p for p, (_, s_lo, s_hi) in slots.items()
+              if np.any(s_lo[:2] < written_lo - 1e-9) or np.any(s_hi[:2] > written_hi + 1e-9)}
+    assert beyond and set(seen) == beyond
+
+
+def test_a_grown_table_the_arm_cannot_reach_is_refused_saying_what_to_change():
+    assembly, steps = _blocks(40)
+    with pytest.raises(ConfigError, match=r"the arm does not reach p\d\d's place .*move \[putdown\] position nearer"):
+        put_down_layout(assembly, steps, layout(), 1.0, (ParallelGripper(),), reaches=lambda step, pose: False)
+
+
+def test_what_fits_the_written_table_lies_as_it_always_has():
+    # Rows along x from the table's -x, -y corner, the deepest first; the table is the written one.
+    assembly = Assembly("two", (box("a", [-10, -10, 0], [10, 10, 20]), box("b", [-30, -5, 20], [30, 5, 25])))
+    steps = [Step(0, "a", 0, "free", (0, 0, 1), 1.0), Step(1, "b", 0, "free", (0, 0, 1), 1.0)]
+    slots, table = put_down_layout(assembly, steps, layout(), 1.0, reaches=lambda step, pose: False)
+    assert table == layout().putdown
+    lo, _ = _table_box(table)
+    gap = layout().gap
+    assert slots["a"][1][:2] == pytest.approx(lo + gap)                        # the deeper one first
+    assert slots["b"][1][:2] == pytest.approx([lo[0] + gap + 20 + gap, lo[1] + gap])
+
+
+def test_the_task_grows_the_table_within_the_arms_reach_and_says_so():
+    from glare.cell.task import _Builder
+    from glare.model.plan import Plan
+
+    assembly, steps = _blocks(16)  # 10 fit the written table
+    plan = Plan("blocks", "", assembly.names, True, steps=tuple(steps), hands=(ParallelGripper(),), executable=True)
+    builder = _Builder(plan, assembly, layout(), default_robot(), TaskOptions())
+    table = builder.layout.putdown
+    assert table.size[0] * table.size[1] > 300.0 * 200.0
+    assert builder.notes == [f"cell: the put-down table grows from 300 x 200 to {table.size[0]:.0f} x "
+                             f"{table.size[1]:.0f} mm, away from the assembly, to hold the 16 steps' parts"]
+    # The arm's links meet the grown table: its obstacle reaches past the written -x edge.
+    edge = table.position[0] - table.size[0] / 2
+    assert edge < -400.0 and builder.table.bounds[0][0] * 1000 == pytest.approx(edge)
+    for step in steps:  # every slot, on the table or beyond where it was written, in reach
+        assert builder._reaches_slot(step, builder.feeders[step.part])

@@ -51,13 +51,16 @@ there with the robot file's ``initial_tool`` (a first step with another tool is 
 
 The put-down table
 ------------------
-Each step's parts get a feeder pose on the table (:func:`feeder_poses`): turned so that
-their grasp comes in from above (a kitting nest holds them so), laid out in rows along x,
-the deepest first, ``gap`` apart, their lowest point ``drop`` above the table's top (the
+Each step's parts get a feeder pose on the table (:func:`put_down_layout`): turned so that
+their grasp comes in from above (a kitting nest holds them so), laid out in shelves, the
+deepest first, ``gap`` apart, their lowest point ``drop`` above the table's top (the
 hand lets go just above it), or higher where the hand's pads reach below the part (a part
 thinner than the pads are long rests on a nest narrower than the jaws' gap, so the pads stay
 ``drop`` above the table). Each slot is as wide as the part and the pads and fingers beside
-it. A step that takes another grasp has its parts turned for that grasp in the same place,
+it. Where the parts do not fit the table as the cell file writes it, the table grows away
+from the assembly until they do, and every slot beyond the written table must have joint
+solutions at its pre-grasp and grasp (else the cell file is refused, saying what to change);
+the plan's warnings say how large it grew. A step that takes another grasp has its parts turned for that grasp in the same place,
 where they fit it (a gap's width more at most); where the only grasps the arm reaches turn
 a part out of its place, the table is laid out again for the grasps that work, and kept
 where fewer steps stay unreachable. Parts already on the table are not obstacles for the
@@ -93,10 +96,10 @@ from ..optimization.cost import sequence_cost
 from ..optimization.robot import Robot
 from ..tolerances import mm_per_unit
 from .arm import Arm, flange_pose
-from .layout import CellLayout, footprint
+from .layout import CellLayout, Slab, footprint
 from .motion import Trajectory, dwell, plan_transfer, time_path
 
-__all__ = ["TaskOptions", "GraspSource", "build_task", "feeder_poses"]
+__all__ = ["TaskOptions", "GraspSource", "SlotReach", "build_task", "put_down_layout", "feeder_poses"]
 
 #: Solutions at a Cartesian path's start tried before the path is given up.
 _PATH_STARTS = 4
@@ -120,6 +123,10 @@ _REORDER_TRIES = 24
 #: :meth:`glare.cell.grasps.Holder._in_turn`) splits grasps into the regular hands' and the
 #: last-resort hands', tried after them; without one, every hand is regular.
 GraspSource = Callable[[Step, Sequence[str]], Sequence[Grasp]]
+
+#: Whether the arm reaches a slot on the put-down table: ``reaches(step, feeder)`` with the
+#: step's parts moved by `feeder` (4, 4) from assembled onto the table (:func:`put_down_layout`).
+SlotReach = Callable[[Step, np.ndarray], bool]
 
 
 @dataclass(frozen=True, slots=True)
@@ -251,59 +258,198 @@ def _hand_of(hands: Sequence[Hand], grasp: Grasp | None) -> Hand | None:
     return next((h for h in hands if h.name == grasp.tool), None)
 
 
-def _slots(assembly: Assembly, steps: Sequence[Step], layout: CellLayout, drop: float,
-           hands: Sequence[Hand] = ()) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """``{part: (feeder pose (4, 4), slot lo (3,), slot hi (3,))}``: see :func:`feeder_poses`;
-    the slot is the box the parts and the hand's low pieces take on the table, world frame."""
-    table = layout.putdown
-    lo = np.asarray(table.position) - [table.size[0] / 2, table.size[1] / 2, 0.0]
-    hi = np.asarray(table.position) + [table.size[0] / 2, table.size[1] / 2, 0.0]
-    gap = layout.gap
-    x, y, row_depth = lo[0] + gap, lo[1] + gap, 0.0
-    turned = {}
-    for step in steps:
-        rotation = _downward(step.grasp)
-        turned[step.part] = (rotation, *_footprint(assembly, step, rotation, step.grasp, _hand_of(hands, step.grasp)))
+def _pack(sizes: Sequence[tuple[str, float, float]], width: float, depth: float, gap: float,
+          first_fit: bool) -> dict[str, tuple[float, float]] | str:
+    """Shelf packing of boxes on a `width` x `depth` rectangle, `gap` apart and from its edges.
+
+    `sizes` gives ``(name, along, across)`` per box, in packing order. Each shelf runs along
+    the rectangle from its start corner and is as deep as its first box; the next shelf starts
+    a gap beyond it. `first_fit`: a box goes into the first shelf with room left along it (the
+    boxes come deepest first, so any earlier shelf is deep enough); else into the last shelf
+    only (a new one where it has no room).
+
+    Returns
+    -------
+    dict of str to (float, float), or str
+        Each box's offset (along, across) from the start corner; or the name of the first box
+        that has no room.
+    """
+    shelves: list[list[float]] = []  # [start across, depth, next free along]
     out = {}
-    # Shelves: the deepest parts first, so each row is about as deep as what it holds.
-    for step in sorted(steps, key=lambda s: -(turned[s.part][2][1] - turned[s.part][1][1])):
-        rotation, bmin, bmax = turned[step.part]
-        size = bmax - bmin
-        if x + size[0] > hi[0] - gap and x > lo[0] + gap:
-            x, y, row_depth = lo[0] + gap, y + row_depth + gap, 0.0
-        if x + size[0] > hi[0] - gap or y + size[1] > hi[1] - gap:
-            raise ConfigError(
-                f"{layout.source or 'cell'}: the parts do not fit the put-down table "
-                f"({table.size[0]:g} x {table.size[1]:g} {layout.units}); {step.part} "
-                f"({size[0]:.0f} x {size[1]:.0f}) has no room left: enlarge [putdown] size"
-            )
-        pose = np.eye(4)
-        pose[:3, :3] = rotation
-        pose[:3, 3] = [x - bmin[0], y - bmin[1], table.position[2] + drop - bmin[2]]
-        out[step.part] = (pose, bmin + pose[:3, 3], bmax + pose[:3, 3])
-        x += size[0] + gap
-        row_depth = max(row_depth, size[1])
+    for name, along, across in sizes:
+        shelf = next((s for s in (shelves if first_fit else shelves[-1:]) if s[2] + along <= width - gap), None)
+        if shelf is None:
+            start = gap if not shelves else shelves[-1][0] + shelves[-1][1] + gap
+            if gap + along > width - gap or start + across > depth - gap:
+                return name
+            shelf = [start, across, gap]
+            shelves.append(shelf)
+        out[name] = (shelf[2], shelf[0])
+        shelf[2] += along + gap
     return out
 
 
-def feeder_poses(assembly: Assembly, steps: Sequence[Step], layout: CellLayout, drop: float,
-                 hands: Sequence[Hand] = ()) -> dict[str, np.ndarray]:
-    """Each step's feeder pose (4, 4): where its parts lie on the table, as a rigid motion from
-    their assembled pose.
+#: Each step a table that does not hold the parts grows by, as a share of its written size
+#: along the axis it grows on.
+_TABLE_GROWTH = 0.1
+#: Growth steps tried at most before a table that still does not hold the parts is refused.
+_TABLE_GROWTH_STEPS = 200
 
-    The parts are turned so that the step's grasp comes in from above (:func:`_downward`) and
-    laid out in rows along x from the table's -x, -y corner, the deepest (along y) first, `gap`
-    apart, their lowest point `drop` above the table's top; a row ends where the next part
-    would pass the table's +x edge. With the step's hand among `hands`, each slot also holds
-    the hand's pieces that come down beside the parts, and the parts rest high enough for the
-    lowest of them to stay `drop` above the table (:func:`_footprint`).
+
+def put_down_layout(assembly: Assembly, steps: Sequence[Step], layout: CellLayout, drop: float,
+                    hands: Sequence[Hand] = (), reaches: SlotReach | None = None
+                    ) -> tuple[dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]], Slab]:
+    """Where each step's parts lie on the put-down table, and the table that holds them.
+
+    The parts are turned so that the step's grasp comes in from above (:func:`_downward`);
+    each takes a slot as wide as its box on the table, with the step's hand's pieces that come
+    down beside it (when the hand is among `hands`, :func:`_footprint`), `gap` apart, its
+    lowest point (or its hand's) `drop` above the table's top. The slots are shelves
+    (:func:`_pack`), the deepest parts first:
+
+    1. in rows along x from the table's -x, -y corner, each row begun where the next part
+       would pass the +x edge (what fits this way lies so, as it always has);
+    2. else every part in the first row with room left, the rows along the table's longer
+       side from its corner towards the assembly (the arm stands beside the assembly, so
+       that corner is nearest it), the largest parts there;
+    3. else, with `reaches`, the table grows away from the assembly (its edges towards the
+       assembly stay where the cell file puts them, clear of the assembly and of the links
+       that reach low there), a tenth of its written size at a time, along whichever axis
+       leaves its farthest corner nearer the arm's base, until the parts fit as in 2. Every
+       slot that lies beyond the written table must then be in the arm's reach
+       (`reaches(step, feeder pose)`): a slot the arm cannot reach holds nothing.
+
+    Parameters
+    ----------
+    assembly : Assembly
+    steps : sequence of Step
+        One slot per step (its parts together), with its grasp.
+    layout : CellLayout
+        Placed in the assembly's frame (:meth:`~glare.cell.layout.CellLayout.placed`).
+    drop : float
+        Height above the table's top at which parts are let go, assembly units.
+    hands : sequence of Hand
+    reaches : callable or None
+        ``reaches(step, feeder)`` (feeder (4, 4): the parts' motion from assembled to the
+        table): whether the arm has joint solutions there (the builder's IK at the slot's
+        pre-grasp and grasp). None: the table never grows.
+
+    Returns
+    -------
+    (dict, Slab)
+        ``{part: (feeder pose (4, 4), slot lo (3,), slot hi (3,))}`` (the slot: the box the
+        parts and the hand's low pieces take, world frame), and the table (the written one,
+        or grown).
 
     Raises
     ------
     ConfigError
-        When the parts do not fit the table.
+        When the parts do not fit the table (and it may not grow), or a slot of the grown
+        table lies out of the arm's reach; the message says what to change in the cell file.
     """
-    return {part: pose for part, (pose, _, _) in _slots(assembly, steps, layout, drop, hands).items()}
+    table, gap = layout.putdown, layout.gap
+    turned = {}
+    for step in steps:
+        rotation = _downward(step.grasp)
+        turned[step.part] = (rotation, *_footprint(assembly, step, rotation, step.grasp, _hand_of(hands, step.grasp)))
+    by_step = {s.part: s for s in steps}
+    deepest = sorted(steps, key=lambda s: -(turned[s.part][2][1] - turned[s.part][1][1]))
+    where = layout.source or "cell"
+
+    def slots(slab: Slab, corner: np.ndarray, signs: np.ndarray, axis: int, first_fit: bool):
+        """The slots on `slab` packed from `corner` (2,) inwards (`signs` (2,): which way
+        along x and y), rows along `axis`; or the first part with no room."""
+        across = 1 - axis
+        size = lambda name: turned[name][2] - turned[name][1]  # noqa: E731
+        order = [s.part for s in deepest] if not first_fit else [s.part for s in sorted(
+            steps, key=lambda s: (-size(s.part)[across], -size(s.part)[axis], s.part))]
+        packed = _pack([(p, size(p)[axis], size(p)[across]) for p in order], slab.size[axis], slab.size[across],
+                       gap, first_fit)
+        if isinstance(packed, str):
+            return packed
+        out = {}
+        for part, (u, v) in packed.items():
+            rotation, bmin, bmax = turned[part]
+            extent = bmax - bmin
+            low = np.zeros(2)
+            for k, offset in ((axis, u), (across, v)):
+                low[k] = corner[k] + offset if signs[k] > 0 else corner[k] - offset - extent[k]
+            pose = np.eye(4)
+            pose[:3, :3] = rotation
+            pose[:3, 3] = [low[0] - bmin[0], low[1] - bmin[1], slab.position[2] + drop - bmin[2]]
+            out[part] = (pose, bmin + pose[:3, 3], bmax + pose[:3, 3])
+        return out
+
+    def box(slab: Slab) -> tuple[np.ndarray, np.ndarray]:
+        half = np.asarray(slab.size[:2]) / 2
+        return np.asarray(slab.position[:2]) - half, np.asarray(slab.position[:2]) + half
+
+    lo, hi = box(table)
+    found = slots(table, lo, np.array([1.0, 1.0]), 0, first_fit=False)
+    if not isinstance(found, str):
+        return found, table
+    centre = (np.asarray(assembly.bounds[0][:2]) + np.asarray(assembly.bounds[1][:2])) / 2
+    away = np.where(np.asarray(table.position[:2]) >= centre, 1.0, -1.0)  # the table's sides away from the assembly
+    rows = int(table.size[1] > table.size[0])
+
+    def packed_on(slab: Slab):
+        s_lo, s_hi = box(slab)
+        return slots(slab, np.where(away > 0, s_lo, s_hi), away, rows, first_fit=True)
+
+    found = packed_on(table)
+    if not isinstance(found, str) or reaches is None:
+        if isinstance(found, str):
+            size = turned[found][2] - turned[found][1]
+            raise ConfigError(
+                f"{where}: the parts do not fit the put-down table ({table.size[0]:g} x {table.size[1]:g} "
+                f"{layout.units}); {found} ({size[0]:.0f} x {size[1]:.0f}) has no room left: enlarge [putdown] size")
+        return found, table
+    base = np.asarray(layout.arm.base[:2])
+    grown = table
+    for _ in range(_TABLE_GROWTH_STEPS):
+        options = []
+        for k in (0, 1):
+            size = list(grown.size)
+            position = list(grown.position)
+            delta = max(_TABLE_GROWTH * table.size[k], gap)
+            size[k] += delta
+            position[k] += away[k] * delta / 2
+            option = Slab(tuple(position), tuple(size))
+            o_lo, o_hi = box(option)
+            far = max(np.linalg.norm(np.array([x, y]) - base) for x in (o_lo[0], o_hi[0]) for y in (o_lo[1], o_hi[1]))
+            options.append((far, k, option))
+        grown = min(options, key=lambda o: o[:2])[2]
+        found = packed_on(grown)
+        if not isinstance(found, str):
+            break
+    else:
+        raise ConfigError(f"{where}: the parts do not fit the put-down table even grown to {grown.size[0]:.0f} x "
+                          f"{grown.size[1]:.0f} {layout.units}: enlarge [putdown] size or lower [putdown] gap")
+    for part, (pose, s_lo, s_hi) in found.items():
+        inside = np.all(s_lo[:2] >= lo - 1e-9) and np.all(s_hi[:2] <= hi + 1e-9)
+        if not inside and not reaches(by_step[part], pose):
+            centre_at = (s_lo + s_hi) / 2
+            raise ConfigError(
+                f"{where}: the parts do not fit the put-down table ({table.size[0]:g} x {table.size[1]:g} "
+                f"{layout.units}), and on the table grown away from the assembly to hold them "
+                f"({grown.size[0]:.0f} x {grown.size[1]:.0f}) the arm does not reach {part}'s place (at "
+                f"{centre_at[0]:.0f}, {centre_at[1]:.0f}): move [putdown] position nearer the arm's base, or lower "
+                f"[putdown] gap")
+    return found, grown
+
+
+def feeder_poses(assembly: Assembly, steps: Sequence[Step], layout: CellLayout, drop: float,
+                 hands: Sequence[Hand] = (), reaches: SlotReach | None = None) -> dict[str, np.ndarray]:
+    """Each step's feeder pose (4, 4): where its parts lie on the table, as a rigid motion from
+    their assembled pose (:func:`put_down_layout`, which also gives the slots and the table).
+
+    Raises
+    ------
+    ConfigError
+        When the parts do not fit the table (:func:`put_down_layout`).
+    """
+    return {part: pose for part, (pose, _, _) in put_down_layout(assembly, steps, layout, drop, hands,
+                                                                 reaches)[0].items()}
 
 
 class _Builder:
@@ -316,9 +462,6 @@ class _Builder:
         self.layout = layout.placed(assembly.bounds, assembly.units, self._stands_on())
         self.arm = Arm(self.layout.arm, assembly.units)
         self.parts = {p.name: self.arm.obstacle_mesh(p.name, p.vertices, p.triangles) for p in assembly.parts}
-        fx, pd = self.layout.fixture, self.layout.putdown
-        self.fixture = self.arm.obstacle_box("fixture", fx.center, fx.size)
-        self.table = self.arm.obstacle_box("put-down table", pd.center, pd.size)
         self.drop = options.drop_mm * mm
         # A removal ends as far from what is in place as a hand's pre-grasp starts: the robot
         # file's approach standoff. Less leaves OMPL a narrow passage (a plate lifted 5 mm off
@@ -326,15 +469,55 @@ class _Builder:
         self.clear = self.standoff
         self.clear_tol = options.clear_tol_mm * mm
         self._sunk, self._slab_corners = {}, {}
-        for obstacle, slab in ((self.fixture, fx), (self.table, pd)):
-            size = np.asarray(slab.size, dtype=np.float64)
-            # Shrunk by the allowance, as for the hand: a part resting on the fixture slides along it.
-            self._sunk[obstacle.name] = self.arm.obstacle_box(obstacle.name, slab.center,
-                                                              np.maximum(size - 2 * self.allowance, 0.0))
-            signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
-            self._slab_corners[obstacle.name] = slab.center + signs * size / 2
+        self.fixture = self._slab("fixture", self.layout.fixture)
+        #: what the plan's warnings should say about the cell (a grown table)
+        self.notes: list[str] = []
+        written = self.layout.putdown
+        # The table as the first layout needs it (grown where the parts do not fit it); a
+        # later layout (for other grasps) keeps that table.
+        slots, table = put_down_layout(assembly, [s for s in plan.steps if s.part != plan.fixture], self.layout,
+                                       self.drop, plan.hands, self._reaches_slot)
+        if table != written:
+            self.layout = replace(self.layout, putdown=table)
+            units = assembly.units or "units"
+            self.notes.append(f"cell: the put-down table grows from {written.size[0]:g} x {written.size[1]:g} to "
+                              f"{table.size[0]:.0f} x {table.size[1]:.0f} {units}, away from the assembly, to hold "
+                              f"the {len(slots)} steps' parts")
+        self.table = self._slab("put-down table", table)
         self._clearances: dict[tuple, float | _Failure] = {}
-        self.lay_out([s for s in plan.steps if s.part != plan.fixture])
+        self._keep(slots)
+
+    def _slab(self, name: str, slab: Slab):
+        """The obstacle of `slab`, and its copy shrunk by the allowance and its corners for
+        :meth:`until_clear`."""
+        size = np.asarray(slab.size, dtype=np.float64)
+        # Shrunk by the allowance, as for the hand: a part resting on the fixture slides along it.
+        self._sunk[name] = self.arm.obstacle_box(name, slab.center, np.maximum(size - 2 * self.allowance, 0.0))
+        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
+        self._slab_corners[name] = slab.center + signs * size / 2
+        return self.arm.obstacle_box(name, slab.center, slab.size)
+
+    def _reaches_slot(self, step: Step, feeder: np.ndarray) -> bool:
+        """Whether the arm has joint solutions at the step's grasp turned onto the table by
+        `feeder` (4, 4), and at its pre-grasp above it (IK alone: the put-down path's own check
+        follows with the links); a step without a grasp or hand is not judged here (True)."""
+        if step.grasp is None:
+            return True
+        try:
+            hand = self.plan.hand(step.grasp.tool)
+        except KeyError:
+            return True
+        tcp = feeder @ np.asarray(step.grasp.pose)
+        pre = tcp.copy()
+        pre[:3, 3] -= tcp[:3, 2] * self.standoff
+        q = None
+        for target in (pre, tcp):
+            result = self.arm.ik(flange_pose(target, hand), [] if q is None else [q], n_random=8,
+                                 seed=self.options.seed, measure=False)
+            if not result.ok:
+                return False
+            q = result.q
+        return True
 
     def _stands_on(self) -> np.ndarray | None:
         """(2, 2) float or None: the xy box the fixture holds up (:func:`glare.cell.layout.footprint`):
@@ -351,14 +534,17 @@ class _Builder:
         return footprint(vertices, float(self.assembly.bounds[0, 2]), self.allowance)
 
     def lay_out(self, steps: Sequence[Step]) -> None:
-        """Feeder poses and slots on the table for `steps` and their grasps (:func:`_slots`).
+        """Feeder poses and slots on the table for `steps` and their grasps
+        (:func:`put_down_layout`), on the table as it is (grown by the first layout, not again).
 
         Raises
         ------
         ConfigError
             When they do not fit the table.
         """
-        slots = _slots(self.assembly, steps, self.layout, self.drop, self.plan.hands)
+        self._keep(put_down_layout(self.assembly, steps, self.layout, self.drop, self.plan.hands)[0])
+
+    def _keep(self, slots: dict) -> None:
         self.feeders = {p: pose for p, (pose, _, _) in slots.items()}
         self.slots = {p: (lo, hi) for p, (_, lo, hi) in slots.items()}
 
@@ -796,7 +982,7 @@ def build_task(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot,
 
     # The arm starts at home with the robot file's initial tool (None: the first step's).
     task_steps, q_cur, tool_cur, changes, jaws = [], arm.home, robot.initial_tool, 0, None
-    warnings = list(plan.warnings)
+    warnings = list(plan.warnings) + builder.notes
     for index, step in enumerate(sequence):
         paths = chosen[step.part]
         feeder = paths.feeder_pose if isinstance(paths, _Paths) else builder.feeders.get(step.part, np.eye(4))
