@@ -7,12 +7,14 @@ side reaches: a key that must come in towards the arm from the far face, a hand 
 from the arm on the near face so close that the wrist would fold into the base. With the cell
 file's ``[cell] choose_side = true``, :func:`build_task_on_best_side` rates each of the four
 sides (:meth:`~glare.cell.layout.CellLayout.sides`, the whole cell turned about the vertical
-through the bounds' bottom centre) by a quick reach check (:func:`reach_score`) where the
-task built on the written side is not executable; where another side rates higher, it builds
-the task there too and keeps it only where the full check (:func:`glare.cell.task.build_task`)
-finds strictly more steps reachable than on the written side. On a tie the written side
-stays, an executable task is never rebuilt, and a side that is kept says so in the plan's
-warnings.
+through the bounds' bottom centre), each with the arm at the file's standoff and nearer and
+farther (:func:`placements`: a plug low on the far face wants the arm near, one on the near
+face wants room in front of the base), by a quick reach check (:func:`reach_score`) where the
+task built as the file writes it is not executable; where another placement rates higher, it
+builds the task there too and keeps it only where the full check
+(:func:`glare.cell.task.build_task`) finds strictly more steps reachable than as written. On
+a tie the written placement stays, an executable task is never rebuilt, and a placement that
+is kept says so in the plan's warnings.
 
 The quick check is inverse kinematics alone (no link collision, no path): a step counts when
 one of its grasps (its own, then the grasp planner's first few others) has joint solutions at
@@ -38,13 +40,18 @@ from .arm import Arm, flange_pose
 from .layout import CellLayout
 from .task import GraspSource, TaskOptions, build_task
 
-__all__ = ["reach_score", "build_task_on_best_side"]
+__all__ = ["reach_score", "placements", "build_task_on_best_side"]
 
 #: The grasp planner's other grasps a step tries in the quick check when its own fails (the
 #: full check tries more; a few tell a side that reaches the part from one that does not).
 _QUICK_ALTERNATIVES = 4
 #: Random IK restarts per pose in the quick check (the full check's first solve takes 16).
 _QUICK_RESTARTS = 8
+#: The arm's standoffs rated on each side, as shares of the cell file's (``[arm] standoff``),
+#: the file's first: nearer, a hand pointing back at the arm reaches a low drive on the far
+#: face; farther, a hand pointing away from it on the near face leaves the wrist room in front
+#: of the base (the diaphragm pump's plugs, one on each face).
+_STANDOFF_SHARES = (1.0, 2.0 / 3.0, 4.0 / 3.0)
 
 
 def reach_score(layout: CellLayout, plan: Plan, assembly: Assembly, robot: Robot,
@@ -109,13 +116,28 @@ def _reaches(arm: Arm, plan: Plan, grasp, standoff: float, seed: int) -> bool:
     return True
 
 
-def _side_name(layout: CellLayout, assembly: Assembly) -> str:
-    """Where the arm of `layout` stands: "the -x side" and so on, in the assembly's frame."""
+def _side_name(layout: CellLayout, assembly: Assembly, of: str = "") -> str:
+    """Where the arm of `layout` stands: "the -x side" and so on, in the assembly's frame, then
+    `of`, then its standoff where the layout has one ("the -x side, 300 mm from it")."""
     placed = layout.placed(assembly.bounds, assembly.units)
     centre = (np.asarray(assembly.bounds[0]) + np.asarray(assembly.bounds[1])) / 2
     offset = np.asarray(placed.arm.base)[:2] - centre[:2]
     axis = int(np.argmax(np.abs(offset)))
-    return f"the {'+' if offset[axis] > 0 else '-'}{'xy'[axis]} side"
+    name = f"the {'+' if offset[axis] > 0 else '-'}{'xy'[axis]} side{of}"
+    if layout.arm_standoff is not None:
+        name += f", {layout.arm_standoff:.0f} {layout.units} from it"
+    return name
+
+
+def placements(layout: CellLayout) -> tuple[CellLayout, ...]:
+    """Where the arm may stand: `layout` itself first, then turned to the assembly's other
+    sides (:meth:`~glare.cell.layout.CellLayout.sides`), and with a standoff, each side again
+    nearer and farther (``_STANDOFF_SHARES``)."""
+    sides = layout.sides()
+    if layout.arm_standoff is None:
+        return sides
+    return tuple(side if k == 1.0 else replace(side, arm_standoff=layout.arm_standoff * k)
+                 for k in _STANDOFF_SHARES for side in sides)
 
 
 def build_task_on_best_side(plan: Plan, assembly: Assembly, layout: CellLayout, robot: Robot, *,
@@ -136,10 +158,10 @@ def build_task_on_best_side(plan: Plan, assembly: Assembly, layout: CellLayout, 
     if not layout.choose_side or layout.frame != "bounds" or task.executable:
         return task, programmed  # every step done where the file stands the arm: no side does more
     t0 = time.perf_counter()
-    sides = written.sides()
+    sides = placements(written)
     scores = [reach_score(side, plan, assembly, robot, grasps, seed=options.seed) for side in sides]
     timings["side_s"] = time.perf_counter() - t0
-    best = int(np.argmax(scores))  # the first of the highest: the written side on a tie
+    best = int(np.argmax(scores))  # the first of the highest: where the file stands it on a tie
     if best == 0:
         return task, programmed
     stages: dict[str, float] = {}
@@ -151,7 +173,7 @@ def build_task_on_best_side(plan: Plan, assembly: Assembly, layout: CellLayout, 
     reachable_there = sum(s.reachable for s in other.steps)
     if reachable_there <= reachable:
         return task, programmed
-    note = (f"cell: the arm stands on {_side_name(sides[best], assembly)} of the assembly, where it does "
+    note = (f"cell: the arm stands on {_side_name(sides[best], assembly, ' of the assembly')}, where it does "
             f"{reachable_there} of {len(other.steps)} steps; on {_side_name(written, assembly)}, as the cell file "
             f"writes it, {reachable}")
     return other, replace(other_plan, warnings=tuple(other_plan.warnings) + (note,))
