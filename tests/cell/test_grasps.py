@@ -1,5 +1,7 @@
 """Grasps and gripper-aware removal (issue 21), on geometry built here."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import trimesh
@@ -150,7 +152,13 @@ def test_twist_steps_keep_a_driving_tool_and_groups_get_a_grasp_on_the_unit():
     assert validate(examples.load("bolted_plate"), bolted).valid
     without = plan(examples.load("bolted_plate"), examples.truth("bolted_plate"),
                    cell=default_cell().without("socket"))
-    assert all(s.grasp.kind is ToolKind.SCREWDRIVER for s in without.steps if s.part in {t.part for t in twists})
+    # Without the runner, no hexagon head is turned by the screwdriver: the round bit turns
+    # no hexagon.
+    heads = {t.part for t in twists if hexagon(examples.load("bolted_plate").part(t.part)) is not None}
+    assert heads
+    for s in without.steps:
+        turned = any(p.type == "twist" for p in s.primitives)
+        assert not (s.part in heads and turned and s.grasp is not None and s.grasp.kind is ToolKind.SCREWDRIVER)
     assert bolted.executable
     links = plan(examples.load("interlocked"), RelationalModel(), groups=True, cell=default_cell())
     unit = next(s for s in links.steps if s.is_group)
@@ -275,7 +283,7 @@ def test_a_twisted_nut_takes_the_socket_before_the_screwdriver():
     # Without the runner the bit finds no drive in the nut's bore.
     no_socket = Holder(assembly, default_cell().without("socket"), world)
     hold = no_socket.hold(["nut"], [0, 0, 1], assembly.names, twist=True)
-    assert hold.grasp is None and "no drive" in hold.reason
+    assert hold.grasp is None and "does not turn nut's hexagon head" in hold.reason
 
 
 def test_no_socket_for_a_nut_too_deep_on_its_bolt_or_off_the_rack():
@@ -430,6 +438,40 @@ def test_a_key_in_a_round_bore_is_refused_by_the_checker():
     loose = _plug_in_counterbore(drive=6.8)
     hold = Holder(loose, default_cell(), CollisionWorld(loose)).hold(["plug"], [0, 0, 1], loose.names, twist=True)
     assert hold.grasp is None and "no key" in hold.reason
+
+
+def _cap_screw(drive: float, depth: float) -> Assembly:
+    """An M8 cap screw in a plate, its 16 mm head on top with a hexagon socket `drive` across
+    flats and `depth` deep (mm)."""
+    plate = trimesh.creation.box((60, 60, 10))
+    plate.apply_translation((0, 0, 5))
+    plate = plate.difference(trimesh.creation.cylinder(radius=4.0, height=30, sections=48), engine="manifold")
+    shank = trimesh.creation.cylinder(radius=4.0, height=10.0, sections=48)
+    shank.apply_translation((0, 0, 5.0))
+    head = trimesh.creation.cylinder(radius=8.0, height=5.0, sections=64)
+    head.apply_translation((0, 0, 12.5))
+    socket = trimesh.creation.cylinder(radius=drive / np.sqrt(3.0), height=2 * depth, sections=6)
+    socket.apply_translation((0, 0, 15.0))
+    screw = shank.union(head, engine="manifold").difference(socket, engine="manifold")
+    return Assembly("screw", (Part("plate", plate.vertices, plate.faces), Part("screw", screw.vertices, screw.faces)))
+
+
+def test_a_bit_does_not_turn_a_hexagon_socket_no_key_fits():
+    # The diaphragm pump's button heads: a 6.6 mm hexagon socket (no standard key) only 2.5 mm
+    # deep. The round 6 mm bit's tip on the head lies 2.5 mm from the socket's bottom, within
+    # its radius, yet a round bit turns no hexagon: the twist is refused and says why.
+    shallow = _cap_screw(6.6, 2.5)
+    assert hexagon(shallow.part("screw"), inner=True).across_flats == pytest.approx(6.6, abs=1e-6)
+    world = CollisionWorld(shallow)
+    hold = Holder(shallow, default_cell(), world).hold(["screw"], [0, 0, 1], shallow.names, twist=True)
+    assert hold.grasp is None
+    assert "does not turn screw's hexagon drive" in hold.reason and "no key" in hold.reason
+    # With a key of the drive's size in the rack, the key turns it.
+    cell = default_cell()
+    key = next(n for n, h in cell.hands.items() if h.kind is ToolKind.HEX_KEY)
+    racked = Cell({**cell.hands, key: replace(cell.hands[key], sizes=cell.hands[key].sizes + (6.5,))})
+    hold = Holder(shallow, racked, world).hold(["screw"], [0, 0, 1], shallow.names, twist=True)
+    assert hold.grasp is not None and hold.grasp.kind is ToolKind.HEX_KEY and hold.grasp.width == pytest.approx(6.5)
 
 
 def test_pads_across_a_faceted_shaft_rest_on_its_ridges_not_inside_them():

@@ -981,8 +981,14 @@ class Holder:
                     return Hold(grasp)
                 hits.append(hit)
             driver = next((h for h in self.hands.values() if isinstance(h, Screwdriver)), None)
+            # A bit turns a slot or cross, not a hexagon: a head or drive with six flats that no
+            # socket or key fits is not the bit's (its tip would only sit in it, round).
+            hexagonal = [inner for inner in (False, True) if self._hexagon_of(parts[0], inner) is not None]
             if driver is None:
                 grasp = "no grasp: the cell has no screwdriver for the twist"
+            elif hexagonal:
+                grasp = (f"no grasp: the {driver.name}'s bit does not turn {parts[0]}'s hexagon "
+                         f"{'drive' if hexagonal[-1] else 'head'}")
             else:
                 key = (parts[0], tuple(np.round(d, 9)))
                 if key not in self._drivers:
