@@ -424,12 +424,13 @@ def run(
         pool = PlanningPool(assembly, world, holder, workers)
     try:
         planned = plan_along(_PLUS_Z if auto else up)
-        up_choice = None
+        up_choice = trial = None
         if auto:
             t0, planning_s = time.perf_counter(), timings["plan_s"]
-            planned, up, up_choice = _choose_up(planned, plan_along, assembly, model, fixture=fixture,
-                                                tolerances=tolerances, interference=options.interference, world=world,
-                                                workers=workers, pool=pool, report_progress=report_progress)
+            planned, up, up_choice, trial = _choose_up(planned, plan_along, assembly, model, fixture=fixture,
+                                                       tolerances=tolerances, interference=options.interference,
+                                                       world=world, workers=workers, pool=pool,
+                                                       report_progress=report_progress)
             # A second plan along the chosen axis counts in plan_s, not twice.
             timings["up_s"] = time.perf_counter() - t0 - (timings["plan_s"] - planning_s)
     finally:
@@ -438,14 +439,23 @@ def run(
 
     checker = stabilized = None
     if up is not None:
+        import numpy as np
+
         from .model.relation import RelationalModel
         from .planning.stability import StabilityChecker
 
         report_progress(0, None, "checking stability")
         t0 = time.perf_counter()
-        checker = StabilityChecker(assembly, model if model is not None else RelationalModel(), up=up,
-                                   interfering=planned.interfering, tolerances=tolerances,
-                                   interference=options.interference, world=world)
+        lift = np.asarray(up, dtype=np.float64).reshape(-1)
+        if trial is not None and trial[0] is planned and np.array_equal(trial[1].up, lift / np.linalg.norm(lift)):
+            # The chosen axis's check of this very plan, made with the same arguments: its
+            # contacts and verdicts serve, and so does its stable order.
+            checker = trial[1]
+        else:
+            trial = None
+            checker = StabilityChecker(assembly, model if model is not None else RelationalModel(), up=up,
+                                       interfering=planned.interfering, tolerances=tolerances,
+                                       interference=options.interference, world=world)
         timings["stability_s"] = time.perf_counter() - t0
 
     if options.modules and planner is None and model is not None:
@@ -464,7 +474,7 @@ def run(
         from .planning.stability import check_order, stable_order
 
         t0 = time.perf_counter()
-        stable = stable_order(planned, checker, fixture)
+        stable = trial[2] if trial is not None and trial[0] is planned else stable_order(planned, checker, fixture)
         planned = check_order(planned, checker, fixture)
         if [s.part for s in stable.steps] != [s.part for s in planned.steps]:
             stabilized = stable
@@ -548,10 +558,11 @@ def _feasible_grasps(holder) -> GraspSource:
 
 def _choose_up(planned, plan_along, assembly, model, *, fixture, tolerances, interference, world, workers, pool,
                report_progress):
-    """``(plan, up, UpChoice)`` for ``up="auto"``: `planned` (made with +z up) checked under
-    each candidate up axis (:mod:`glare.planning.orientation`); when another axis wins, the
-    assembly is planned again along it and kept only if that plan removes as many parts and
-    needs a hand in no more steps than +z did."""
+    """``(plan, up, UpChoice, trial)`` for ``up="auto"``: `planned` (made with +z up) checked
+    under each candidate up axis (:mod:`glare.planning.orientation`); when another axis wins,
+    the assembly is planned again along it and kept only if that plan removes as many parts
+    and needs a hand in no more steps than +z did. `trial` is ``(plan, checker, stable
+    order)`` of the chosen axis's check where this process made it, else None."""
     import numpy as np
 
     from .model.relation import RelationalModel
@@ -560,22 +571,26 @@ def _choose_up(planned, plan_along, assembly, model, *, fixture, tolerances, int
     report_progress(0, None, "choosing the up axis")
     relations = model if model is not None else RelationalModel()
     options = dict(fixture=fixture, tolerances=tolerances, interference=interference, world=world)
+    kept: dict = {}
     trials = rank_ups(planned, assembly, relations, up_candidates(assembly, tolerances=tolerances), workers=workers,
-                      pool=pool, **options)
+                      pool=pool, kept=kept, **options)
     best = trials[0]
     plus_z = next(t for t in trials if t.label == "+z")
     if best is plus_z:
+        trial = (planned, *kept["+z"]) if "+z" in kept else None
         return planned, plus_z.up, UpChoice(plus_z, tuple(trials), describe(
-            [plus_z] + [t for t in trials if t is not plus_z], assembly.units))
+            [plus_z] + [t for t in trials if t is not plus_z], assembly.units)), trial
+    kept.clear()  # +z's checker is not held through the second plan
     again = plan_along(best.up)
-    (checked,) = rank_ups(again, assembly, relations, [(best.label, np.asarray(best.up))], **options)
+    (checked,) = rank_ups(again, assembly, relations, [(best.label, np.asarray(best.up))], kept=kept, **options)
     if (len(again.unremoved), checked.holds) <= (len(planned.unremoved), plus_z.holds):
         ranked = [checked] + [t for t in trials if t is not best]
-        return again, checked.up, UpChoice(checked, tuple(ranked), describe(ranked, assembly.units))
+        return (again, checked.up, UpChoice(checked, tuple(ranked), describe(ranked, assembly.units)),
+                (again, *kept[checked.label]))
     reason = (describe([plus_z] + [t for t in trials if t is not plus_z], assembly.units)
               + f"; planned along {best.label}, the plan left {len(again.unremoved)} part(s) and {checked.holds} "
                 "held step(s), no better than +z, so +z stays")
-    return planned, plus_z.up, UpChoice(plus_z, tuple(trials), reason)
+    return planned, plus_z.up, UpChoice(plus_z, tuple(trials), reason), None
 
 
 def _default_robot():

@@ -11,7 +11,7 @@ from glare import examples
 from glare.cli import main
 from glare.io.step import write_step
 from glare.planning.orientation import _Trials, fixture_base_area, rank_ups, up_candidates
-from glare.planning.stability import StabilityChecker, stable_order
+from glare.planning.stability import StabilityChecker, check_order, stable_order
 
 _ON_Y = (Align.CENTER, Align.MIN, Align.CENTER)
 
@@ -113,3 +113,16 @@ def test_a_bounded_stable_order_gives_up_only_where_it_needs_more_holds():
     # changes nothing where it does not.
     unheld = sum(s.support == "unheld" for s in whole.steps)
     assert all(b is None for b in bounded[:unheld]) and all(b == whole for b in bounded[unheld:])
+
+
+@pytest.mark.parametrize("source", ["y_up", "example:stack"])
+def test_the_stability_stage_reuses_only_the_chosen_axis_check(source, request):
+    # The run reuses its check of the chosen axis (+y planned again, or +z kept): the order
+    # and verdicts equal a fresh checker's under the final up axis.
+    path = str(request.getfixturevalue("y_up")) if source == "y_up" else source
+    result = glare.run(path, glare.RunOptions(up="auto", validate=False, workers=1))
+    plan = result.plan
+    fresh = StabilityChecker(result.assembly, result.relations, up=plan.up, interfering=plan.interfering)
+    assert plan.up == ((0.0, 1.0, 0.0) if source == "y_up" else (0.0, 0.0, 1.0))
+    assert (result.stabilized or plan) == stable_order(plan, fresh)
+    assert plan == check_order(plan, fresh)

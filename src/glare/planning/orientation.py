@@ -128,6 +128,10 @@ class _Trials:
 
     def trial(self, label: str, up, most_holds: int | None = None) -> UpTrial:
         """`up` tried; with `most_holds`, given up (``pruned``) once it needs more holds."""
+        return self.check(label, up, most_holds)[0]
+
+    def check(self, label: str, up, most_holds: int | None = None):
+        """``(trial, its StabilityChecker, the plan's stable order or None where pruned)``."""
         checker = StabilityChecker(self.assembly, self.relations, up=up, interfering=self.plan.interfering,
                                    tolerances=self.tolerances, interference=self.interference, world=self.world,
                                    masses=self.masses)
@@ -137,12 +141,13 @@ class _Trials:
         else:
             fixture, holds = ordered.fixture, sum(bool(s.hold) for s in ordered.steps)
         area = 0.0 if fixture is None else fixture_base_area(self.assembly, fixture, up, tolerances=self.tolerances)
-        return UpTrial(label, tuple(float(x) for x in checker.up), fixture, holds, area, pruned=ordered is None)
+        return (UpTrial(label, tuple(float(x) for x in checker.up), fixture, holds, area, pruned=ordered is None),
+                checker, ordered)
 
 
 def rank_ups(plan: Plan, assembly: Assembly, relations: RelationalModel, candidates, *, fixture: str | None = None,
              tolerances: Tolerances = TOLERANCES, interference: float = 0.0, world=None,
-             workers: int | None = 1, pool=None) -> list[UpTrial]:
+             workers: int | None = 1, pool=None, kept: dict | None = None) -> list[UpTrial]:
     """Each of `candidates` (``[(label, up (3,))]``) tried on `plan`'s assembly order, best first.
 
     Parameters
@@ -162,6 +167,11 @@ def rank_ups(plan: Plan, assembly: Assembly, relations: RelationalModel, candida
         ``GLARE_WORKERS`` or every core); the ranking is the same for any number.
     pool : glare.planning.planner.PlanningPool or None
         Workers already forked with `assembly` and `world`, used instead of `workers`.
+    kept : dict or None
+        Where given and this process checked the first candidate, ``kept[label] =
+        (checker, stable order)`` of it (:class:`.stability.StabilityChecker`, the
+        :func:`.stability.stable_order` of `plan`): a caller that goes on with that axis
+        reuses the checker's contacts and verdicts instead of finding them again.
 
     Returns
     -------
@@ -199,7 +209,12 @@ def rank_ups(plan: Plan, assembly: Assembly, relations: RelationalModel, candida
             elif own is not None:
                 found = own.map("trial", tasks)
             else:
-                found = [work.trial(*task) for task in tasks]
+                found = []
+                for i, task in zip(batch, tasks):
+                    trial, checker, ordered = work.check(*task)
+                    if i == 0 and kept is not None:
+                        kept[trial.label] = (checker, ordered)
+                    found.append(trial)
             for i, trial in zip(batch, found):
                 trials[i] = trial
         if shared:
