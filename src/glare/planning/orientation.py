@@ -125,6 +125,8 @@ class _Trials:
         self.tolerances, self.interference, self.world = tolerances, interference, world
         # Weights and centres of mass do not depend on the up axis: found once for every trial.
         self.masses = part_masses(assembly)
+        # So do the scenes of single parts the contact rays run against.
+        self.scenes: dict[int, tuple] = {}
 
     def trial(self, label: str, up, most_holds: int | None = None) -> UpTrial:
         """`up` tried; with `most_holds`, given up (``pruned``) once it needs more holds."""
@@ -134,7 +136,7 @@ class _Trials:
         """``(trial, its StabilityChecker, the plan's stable order or None where pruned)``."""
         checker = StabilityChecker(self.assembly, self.relations, up=up, interfering=self.plan.interfering,
                                    tolerances=self.tolerances, interference=self.interference, world=self.world,
-                                   masses=self.masses)
+                                   masses=self.masses, scenes=self.scenes)
         ordered = stable_order(self.plan, checker, self.fixture, most_holds=most_holds)
         if ordered is None:
             fixture, holds = default_fixture(self.plan, checker) if self.fixture is None else self.fixture, most_holds + 1

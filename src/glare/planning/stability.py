@@ -147,6 +147,10 @@ class StabilityChecker:
         on the first `captured` test.
     masses : dict or None
         :func:`part_masses` of `assembly`, when a caller checks it under several up axes.
+    scenes : dict or None
+        Part index -> (embree scene of that part alone, its face normals (f, 3)), shared by
+        the checkers of one assembly under several up axes (a scene does not depend on up);
+        filled on use. None: this checker's own.
     samples : int
         Area samples per part on its faces that face down, beside their corners and
         centroids: the support polygon is the hull of those that touch, so it falls short of
@@ -156,7 +160,8 @@ class StabilityChecker:
 
     def __init__(self, assembly: Assembly, relations: RelationalModel, *, up, interfering=(),
                  tolerances: Tolerances = TOLERANCES, interference: float = 0.0, samples: int = 512,
-                 world=None, masses: dict[str, tuple[float, np.ndarray]] | None = None) -> None:
+                 world=None, masses: dict[str, tuple[float, np.ndarray]] | None = None,
+                 scenes: dict[int, tuple] | None = None) -> None:
         self.samples = int(samples)
         up = np.asarray(up, dtype=np.float64).reshape(-1)
         if up.shape != (3,) or not np.isfinite(up).all() or np.linalg.norm(up) < 1e-12:
@@ -177,6 +182,7 @@ class StabilityChecker:
                 self.fasteners[a].add(b)
                 self.fasteners[b].add(a)
         self.mass = part_masses(assembly) if masses is None else masses
+        self._scenes: dict[int, tuple] = {} if scenes is None else scenes
         self.contacts = self._contacts()
         self._world = world
         self._support_cache: dict = {}
@@ -192,7 +198,6 @@ class StabilityChecker:
         self._widest = max(self._chord.values(), default=0.0)
         names = assembly.names
         self._boxes = np.array([assembly.part(n).bounds for n in names]).reshape(len(names), 2, 3)
-        self._scenes: dict[int, tuple] = {}
         return _Contacts(self._contacts_of, names)
 
     def _contacts_of(self, i: int) -> list[tuple[str, np.ndarray]]:
