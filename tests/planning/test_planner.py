@@ -163,6 +163,6 @@ def test_plans_that_share_a_memo_are_the_plans_without_it():
     for up in ((0.0, 0.0, 1.0), (0.0, 0.0, -1.0), (1.0, 0.0, 0.0)):
         alone = plan(assembly, relations, up=up, workers=1)
         assert bare(plan(assembly, relations, up=up, workers=1, memo=memo)) == bare(alone)
-    assert memo.spaces and memo.costs
+    assert memo.spaces and memo.costs and memo.visibility
     with pytest.raises(InputError, match="memo"):
         plan(assembly, relations, seed=1, workers=1, memo=memo)

@@ -76,6 +76,8 @@ _AXES = np.vstack([np.eye(3), -np.eye(3)])
 #: above it, those parts leave without a grasp first: the search sweeps every part along
 #: every direction round after round (the 53-part pump 54 s instead of 12 s).
 _SPHERE_FOR_GRASPS = 24
+#: Visibilities a process keeps (some 4 kB each) before it starts over.
+_VISIBILITY_KEPT = 20000
 
 
 @dataclass
@@ -153,10 +155,14 @@ class PlanMemo:
     seed share whatever their `up` (:func:`glare.run` plans twice with ``--up auto``): each
     part's ray samples, face directions and box volume, the relative spaces and connection
     costs per set of relations, and the deep overlaps at rest per set of interfering pairs
-    (exact volumes: a second of the 300-part plan). Empty until the first plan fills it."""
+    (exact volumes: a second of the 300-part plan), and the visibility of each part along
+    each direction set in each state this process cast it in (both plans start from the
+    whole assembly, so their first rounds cast the same rays). Empty until the first plan
+    fills it."""
 
     def __init__(self) -> None:
         self.key: tuple | None = None
+        self.visibility: dict = {}
         self.samples: dict = {}
         self.volume: dict = {}
         self.own_directions: dict = {}
@@ -187,6 +193,9 @@ class PlanningPool:
         self.assembly, self.world, self.holder = assembly, world, holder
         self._planner: _Planner | None = None
         self._trials = None
+        # A worker's visibility memo, kept from plan to plan as the parent's PlanMemo keeps its
+        # own, and for the set-up (samples, lattice) of its PlanMemo's key only.
+        self._visibility: tuple = (None, {})
         self.workers = int(workers)
         self._pool = WorkerPool(self, self.workers, stage="planning")
 
@@ -221,8 +230,10 @@ class PlanningPool:
     # -- in a worker -------------------------------------------------------------------------
     def _adopt(self, state: dict) -> None:
         planner = _Planner.__new__(_Planner)
+        if self._visibility[0] != state["memo_key"]:
+            self._visibility = (state["memo_key"], {})
         planner.__dict__.update(state, assembly=self.assembly, world=self.world, holder=self.holder, progress=None,
-                                pool=None, _scenes=None, _own=None)
+                                pool=None, _scenes=None, _own=None, _visibility=self._visibility[1])
         self._planner = planner
 
     def attempt(self, *args):
@@ -278,9 +289,12 @@ class _Planner:
             memo.volume = {p.name: float(np.prod(p.bounds[1] - p.bounds[0])) for p in assembly.parts}
             memo.own_directions = {p.name: _own_directions(p.mesh, tolerances) for p in assembly.parts}
         self.samples, self.volume, self.own_directions = memo.samples, memo.volume, memo.own_directions
+        self.memo_key = key
         self.costs: dict[tuple[str, frozenset], int] = memo.costs
         self.spaces: dict[tuple[str, tuple], RelativeSpace] = memo.spaces
         self.deep: dict[frozenset, list] = memo.deep
+        # Not sent to the workers: each keeps its own (PlanningPool._adopt).
+        self._visibility: dict[tuple, object] = memo.visibility
         self.cache: dict[tuple[str, str], _Try] = {}
         self.cos_angle = np.cos(np.radians(tolerances.angle_deg))
         self.holder = holder
@@ -383,8 +397,7 @@ class _Planner:
             self.cache[(part, mode)] = result
             return result
         t0 = time.perf_counter()
-        points, normals = self.samples[part]
-        vis = cast_escape_rays(self.scene(state), part, points, normals, search.directions, offset=self.world.contact)
+        vis = self._visible(part, search.directions, state)
         self.times["raycast_s"] += time.perf_counter() - t0
         t0 = time.perf_counter()
         # The whole-sphere fallback runs only when a round is stuck, so it may try more.
@@ -446,6 +459,20 @@ class _Planner:
         result.depends = frozenset(depends)
         self.cache[(part, mode)] = result
         return result
+
+    def _visible(self, part: str, directions: np.ndarray, state: set[str]):
+        """:func:`.visibility.cast_escape_rays` of `part` along `directions` (k, 3) in `state`,
+        kept per part, directions and state: the rays meet the same scene whichever plan asks."""
+        scene = self.scene(state)
+        key = (part, directions.tobytes(), self._scenes[0])
+        found = self._visibility.get(key)
+        if found is None:
+            if len(self._visibility) > _VISIBILITY_KEPT:
+                self._visibility.clear()
+            points, normals = self.samples[part]
+            found = self._visibility[key] = cast_escape_rays(scene, part, points, normals, directions,
+                                                             offset=self.world.contact)
+        return found
 
     def _into_fixture(self, part: str, d: np.ndarray, distance: float) -> bool:
         """Whether moving `part` by `distance` along `d` takes it below the cell's fixture top
@@ -525,7 +552,7 @@ class _Planner:
         """What a worker needs of this planner beside what it has (the assembly, the world and
         the grasp checker it forked with)."""
         return {k: v for k, v in self.__dict__.items()
-                if k not in ("assembly", "world", "holder", "progress", "pool", "_scenes", "_own")}
+                if k not in ("assembly", "world", "holder", "progress", "pool", "_scenes", "_own", "_visibility")}
 
     def _run(self, pool) -> Plan:
         names = list(self.assembly.names)
