@@ -364,8 +364,9 @@ def run(
 
     t0 = time.perf_counter()
     # The world is built while the workers extract the relations (it does not need them).
+    cues: dict = {}
     model, computed, patched = _relations(relations, full, assembly, exclude, tolerances, report_progress, workers,
-                                          build_world)
+                                          build_world, cues)
     build_world()
     world = built[0] if built else None
     timings["relations_s"] = time.perf_counter() - t0 - (world.build_s if world is not None else 0.0)
@@ -375,7 +376,7 @@ def run(
         from .optimization.robot import default_robot
 
         holder = Holder(assembly, (options.robot or default_robot()).cell, world, up=_PLUS_Z if auto else up,
-                        patched=patched)
+                        patched=patched, cues=cues if world.tolerances == tolerances else None)
 
     fixture_top = None
     if options.cell is not None:
@@ -628,10 +629,12 @@ def _quiet(done: int, total: int | None, label: str) -> None:
 
 
 def _relations(relations, full: Assembly, assembly: Assembly, exclude: Sequence[str], tolerances: Tolerances,
-               progress, workers: int = 1, meanwhile=None) -> tuple[RelationalModel | None, bool, dict | None]:
+               progress, workers: int = 1, meanwhile=None,
+               cues: dict | None = None) -> tuple[RelationalModel | None, bool, dict | None]:
     """(the planner's relations, whether they were computed here, and the parts without faces
-    as the extraction segmented them, by name, or None); `meanwhile` as for
-    :func:`glare.extract_relations` (the caller calls it where the relations are not extracted)."""
+    as the extraction segmented them, by name, or None); `meanwhile` and `cues` as for
+    :func:`glare.extract_relations` (the caller calls `meanwhile` where the relations are not
+    extracted; `cues` is filled only where they are)."""
     from .model.relation import RelationalModel
 
     if relations is None or isinstance(relations, RelationalModel):
@@ -663,4 +666,5 @@ def _relations(relations, full: Assembly, assembly: Assembly, exclude: Sequence[
     # Segmented once: the grasps of a part without faces start from the same patches.
     patched = with_patches(assembly)
     segmented = {new.name: new for old, new in zip(assembly.parts, patched.parts) if new is not old}
-    return extract_relations(patched, tolerances=tolerances, workers=workers, meanwhile=meanwhile), True, segmented
+    return (extract_relations(patched, tolerances=tolerances, workers=workers, meanwhile=meanwhile, cues=cues), True,
+            segmented)

@@ -524,3 +524,29 @@ def test_a_cup_on_a_ring_deep_in_its_bore_sits_where_its_holder_clears_the_wall(
     assert held.grasp is not None, held.reason
     off_axis = np.linalg.norm(held.grasp.contacts[0][:2])
     assert 6.0 + 1.75 <= off_axis <= 15.2 - 5.0 * np.sqrt(2.0)
+
+
+def test_fastener_shapes_come_from_the_relations_only_for_the_same_faces(monkeypatch):
+    import glare.cell.grasps as grasps
+    from glare import examples
+    from glare.relations import extract_relations, with_patches
+
+    assembly = with_patches(examples.load("bolted_plate"))
+    cues: dict = {}
+    extract_relations(assembly, cues=cues)
+    assert set(cues) == set(assembly.names) and any(c.fasteners for _, c in cues.values())
+    world = CollisionWorld(assembly)
+    alone = Holder(assembly, default_cell(), world)
+    expected = {name: alone.candidates(name) for name in assembly.names}
+    found = []
+    real = grasps.fastener_shapes
+    monkeypatch.setattr(grasps, "fastener_shapes", lambda part, tol: found.append(part.name) or real(part, tol))
+    shared = Holder(assembly, default_cell(), world, cues=cues)
+    assert {name: shared.candidates(name) for name in assembly.names} == expected
+    assert found == []
+    # A cue found on other faces than the grasps see is not taken, even one that calls the
+    # part a fastener (a bolt's cue handed to a plain part would keep the cup off it).
+    bolt = next(name for name, (_, c) in cues.items() if c.fasteners)
+    plain = next(name for name, (_, c) in cues.items() if not c.fasteners)
+    stale = Holder(assembly, default_cell(), world, cues={plain: (cues[bolt][0], cues[bolt][1])})
+    assert stale.candidates(plain) == expected[plain] and found == [plain]

@@ -757,9 +757,14 @@ class Holder:
         Parts of `assembly` without faces, by name, as
         :func:`~glare.relations.mesh_patches.segment_patches` segments them (the relations
         did already): their grasps start from these patches instead of segmenting again.
+    cues : mapping of str to (Part, PartCues), or None
+        What :func:`~glare.relations.extract_relations` found of each part (its ``cues``)
+        at the tolerances of `world`: a part's fastener shapes are taken from there where
+        it was matched as the grasps see it (the same faces), not found again.
     """
 
-    def __init__(self, assembly: Assembly, cell: Cell, world: CollisionWorld, *, up=None, patched=None) -> None:
+    def __init__(self, assembly: Assembly, cell: Cell, world: CollisionWorld, *, up=None, patched=None,
+                 cues=None) -> None:
         self.assembly = assembly
         self.cell = cell
         self.world = world
@@ -775,6 +780,7 @@ class Holder:
         # A part without faces gets the patches _faces would segment: the same call's result.
         self._faces_of: dict[str, Part] = {name: part for name, part in (patched or {}).items()
                                            if not assembly.part(name).faces}
+        self._cues = dict(cues or {})
         self._witness: dict[tuple, tuple] = {}
         self._removals: dict[tuple, list] = {}
         #: (8, 3) corners of the assembly's bounding box
@@ -784,7 +790,9 @@ class Holder:
         """The grasps `part` offers (built once), each with its contacts on the part's surface."""
         if part not in self._candidates:
             faced = self._faced(part)
-            shapes = fastener_shapes(faced, self.world.tolerances)
+            known = self._cues.get(part)
+            shapes = known[1].fasteners if known is not None and known[0] is faced else \
+                fastener_shapes(faced, self.world.tolerances)
             fastener = shapes[0].kind.value if shapes else ""
             found = grasp_candidates(faced, self.cell, up=self.up, units=self.assembly.units, fastener=fastener)
             if not fastener and any(g.kind is ToolKind.SUCTION for g in found.grasps):

@@ -45,7 +45,7 @@ def with_patches(assembly: Assembly) -> Assembly:
 
 def extract_relations(assembly: Assembly, *, tolerances: Tolerances = TOLERANCES, threaded=(),
                       detect_threads: bool = True, workers: int | None = 1,
-                      meanwhile: Callable[[], object] | None = None) -> RelationalModel:
+                      meanwhile: Callable[[], object] | None = None, cues: dict | None = None) -> RelationalModel:
     """Congruent, concentric and screwed relations of an assembly, from its geometry.
 
     Parameters
@@ -73,6 +73,11 @@ def extract_relations(assembly: Assembly, *, tolerances: Tolerances = TOLERANCES
         Called once, with no arguments, in this process while the workers match the pairs
         (after them with one worker): work of the caller's that does not need the relations
         (:func:`glare.run` builds its collision world).
+    cues : dict or None
+        Where given (and `detect_threads`), filled with ``name: (part, PartCues)``: each
+        part as matched (faces or patches) and its
+        :func:`~glare.relations.fasteners.part_cues`, so that a caller needs not find its
+        fastener shapes again (:class:`glare.cell.grasps.Holder` does).
 
     Returns
     -------
@@ -124,12 +129,14 @@ def extract_relations(assembly: Assembly, *, tolerances: Tolerances = TOLERANCES
         if meanwhile is not None:
             meanwhile()
     relations = [r for pair, _ in found for r in pair]
-    for _, cues in found:
-        work.shapes.update(cues)
+    for _, fresh in found:
+        work.shapes.update(fresh)
     detected = set()
     if detect_threads:
         shapes = {p.name: work.cues(k) for k, p in enumerate(parts)}
         detected = set(detect_threaded(parts, tolerances, shapes)) - set(threads)
+        if cues is not None:
+            cues.update((p.name, (p, shapes[p.name])) for p in parts)
     # A screwed relation found from thread-like interference alone makes its shaft's part threaded.
     interfering = {r.parts[0] for r in relations if r.type is RelationType.SCREWED}
     return RelationalModel(tuple(relations), frozenset(threads) | detected | interfering, tolerances, assembly.units)
