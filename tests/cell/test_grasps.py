@@ -550,3 +550,19 @@ def test_fastener_shapes_come_from_the_relations_only_for_the_same_faces(monkeyp
     plain = next(name for name, (_, c) in cues.items() if not c.fasteners)
     stale = Holder(assembly, default_cell(), world, cues={plain: (cues[bolt][0], cues[bolt][1])})
     assert stale.candidates(plain) == expected[plain] and found == [plain]
+
+
+def test_a_hold_does_not_depend_on_the_states_asked_before():
+    # The witness of a smaller state (the cap alone beside the bearing) does not answer for
+    # the whole assembly, as it would never come back in one plan (but does in the second
+    # plan of --up auto, in the task's order, or in a worker that was asked other states).
+    from glare import examples
+
+    assembly = examples.load("shaft_bearings")
+    world = CollisionWorld(assembly)
+    everything = frozenset(assembly.names)
+    fresh = Holder(assembly, default_cell(), world).hold(("bearing",), [1.0, 0.0, 0.0], everything)
+    primed = Holder(assembly, default_cell(), world)
+    primed.hold(("bearing",), [0.0, 0.0, 1.0], frozenset({"bearing", "cap"}))
+    assert fresh.grasp is None and "housing" in fresh.blockers
+    assert primed.hold(("bearing",), [1.0, 0.0, 0.0], everything) == fresh

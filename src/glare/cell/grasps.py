@@ -782,6 +782,7 @@ class Holder:
                                            if not assembly.part(name).faces}
         self._cues = dict(cues or {})
         self._witness: dict[tuple, tuple] = {}
+        self._last_mask: tuple = (None, 0)
         self._removals: dict[tuple, list] = {}
         #: (8, 3) corners of the assembly's bounding box
         self._corners = np.array(np.meshgrid(*assembly.bounds.T)).reshape(3, -1).T
@@ -897,30 +898,43 @@ class Holder:
                                    for box in closed_boxes for at in (box.corners(grasp.pose),)]
         return self._removals[key]
 
-    def _first_hit(self, key, solids, names: frozenset, lead: str):
+    def _first_hit(self, key, solids, names: frozenset, mask: int, lead: str):
         """The first ``(piece, part)`` where `solids` meet a part of `names` (the pads closing
-        skip the `lead` part they close on), or None.
+        skip the `lead` part they close on), or None; `mask` is `names` as bits of their
+        world indices.
 
-        Parts only leave while a plan is made, so a part once hit blocks the grasp until it
-        is gone, and a grasp once clear stays clear of every subset of that state: both are
-        kept per `key`, and most queries cost no collision test at all.
+        Parts only leave while a plan is made, so in every subset of a state a part hit
+        there that is still in place is the first hit again (the solids and the parts are
+        tried in a fixed order), and a grasp clear there stays clear: both are kept per
+        `key` with the state they were found in, and most queries cost no collision test at
+        all. A state that is no such subset (the second plan of ``--up auto`` starts from
+        the whole assembly again, the task's order is not the plan's) is checked afresh, so
+        the answer never depends on what was asked before, or in which process.
         """
         known = self._witness.get(key)
         if known is not None:
-            kind, value = known
-            if kind == "hit" and value[1] in names:
-                return value
-            if kind == "clear" and names <= value:
-                return None
+            kind, value, found_in = known
+            if not mask & ~found_in:
+                if kind == "clear":
+                    return None
+                if value[1] in names:
+                    return value
         for points, piece, closing in solids:
             wanted = names - {lead} if closing else names
             found = self.world.convex_hits([points], wanted, stop_at_first=True)
             if found:
                 hit = (piece, found[0][1])
-                self._witness[key] = ("hit", hit)
+                self._witness[key] = ("hit", hit, mask)
                 return hit
-        self._witness[key] = ("clear", names)
+        self._witness[key] = ("clear", None, mask)
         return None
+
+    def _mask(self, names) -> int:
+        """`names` as an int with bit ``world.index[name]`` set for each (the last state's is kept)."""
+        if self._last_mask[0] is not names:
+            index = self.world.index
+            self._last_mask = (names, sum(1 << index[n] for n in names))
+        return self._last_mask[1]
 
     def _hits(self, grasp: Grasp, parts: tuple, d: np.ndarray, state) -> list[tuple[str, str]]:
         """Every ``(piece, part)`` where the hand of `grasp` holding `parts` meets a part of
@@ -939,13 +953,16 @@ class Holder:
         """The first ``(piece, part)`` that keeps the hand of `grasp` from holding `parts`
         through their removal along `d` from `state` (None when it is clear), and whether it
         was met along the removal (else before the parts move, whatever the direction)."""
-        hit = self._first_hit((id(grasp), parts), self._static(grasp, parts[0]), state | set(parts), parts[0])
+        mask = self._mask(state)
+        own = sum(1 << self.world.index[p] for p in parts)
+        hit = self._first_hit((id(grasp), parts), self._static(grasp, parts[0]), state | set(parts), mask | own,
+                              parts[0])
         if hit is not None:
             return hit, False
         obstacles = state - set(parts)
         if obstacles:
             hit = self._first_hit((id(grasp), parts, tuple(np.round(d, 9))), self._removal(grasp, parts, d),
-                                  obstacles, parts[0])
+                                  obstacles, mask & ~own, parts[0])
         return hit, hit is not None
 
     def hold(self, parts, direction, state, *, twist: bool = False) -> Hold:
