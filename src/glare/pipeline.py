@@ -462,7 +462,7 @@ def run(
     if options.modules and planner is None and model is not None:
         t0 = time.perf_counter()
         planned = _with_module_moves(planned, assembly, model, world, checker, robot=options.robot, fixture=fixture,
-                                     up=up, tolerances=tolerances, interference=options.interference,
+                                     up=up, tolerances=tolerances, interference=options.interference, holder=holder,
                                      n_directions=options.n_directions, fallback=not options.strict,
                                      report_progress=report_progress)
         if grasps:

@@ -159,6 +159,9 @@ def test_twist_steps_keep_a_driving_tool_and_groups_get_a_grasp_on_the_unit():
     for s in without.steps:
         turned = any(p.type == "twist" for p in s.primitives)
         assert not (s.part in heads and turned and s.grasp is not None and s.grasp.kind is ToolKind.SCREWDRIVER)
+    # Nor is the base twisted off its four screws (it turns about none of their axes): the
+    # screws still come first, and without a tool for them the plan is not executable.
+    assert [s.part for s in without.steps[:4]] == [t.part for t in twists] and not without.executable
     assert bolted.executable
     links = plan(examples.load("interlocked"), RelationalModel(), groups=True, cell=default_cell())
     unit = next(s for s in links.steps if s.is_group)

@@ -49,8 +49,10 @@ def test_threads_and_fits_without_clearance_fasten_and_clearance_holes_do_not():
 
 def test_the_cartridge_leaves_in_one_piece_after_its_bolts_and_comes_apart_in_its_subplan(cartridge):
     assembly = cartridge.assembly()
-    single = glare.run(assembly, glare.RunOptions(up=cartridge.up), relations=cartridge.relations)
-    grouped = glare.run(assembly, glare.RunOptions(groups=True, modules=True, up=cartridge.up), relations=cartridge.relations)
+    # Without grasps: with them the move is refused (the next test says why).
+    single = glare.run(assembly, glare.RunOptions(up=cartridge.up, grasps=False), relations=cartridge.relations)
+    grouped = glare.run(assembly, glare.RunOptions(groups=True, modules=True, up=cartridge.up, grasps=False),
+                        relations=cartridge.relations)
 
     (unit,) = [s for s in grouped.plan.steps if s.is_group]
     assert set(unit.parts) == {"cartridge", "bearing", "shaft"}
@@ -71,6 +73,21 @@ def test_the_cartridge_leaves_in_one_piece_after_its_bolts_and_comes_apart_in_it
     assert after < before
     (note,) = [w for w in grouped.plan.warnings if w.startswith("module ")]
     assert "bearing, cartridge, shaft leaves as one unit" in note and f"{before:.1f} s" in note
+
+
+def test_a_module_move_holds_each_step_it_delays_again_with_the_module_in_place(cartridge):
+    # The plan takes the shaft out before the last bolt: with the shaft in place, the nut
+    # runner's socket on bolt_c0 meets it. Moving the module in one piece after the bolts would
+    # keep the shaft there, so that round is refused and every grasp stays one the independent
+    # checker accepts (it used to keep the grasp found without the shaft, which it rejected).
+    assembly = cartridge.assembly()
+    grouped = glare.run(assembly, glare.RunOptions(groups=True, modules=True, up=cartridge.up),
+                        relations=cartridge.relations)
+    order = [s.part for s in grouped.final.steps]
+    assert order.index("shaft") < order.index("bolt_c0")
+    assert not any(s.is_group and "shaft" in s.parts for s in grouped.final.steps)
+    report = validate(assembly, grouped.final)
+    assert report.valid and report.checks["grasps"]["checked"] >= 4
 
 
 def test_a_module_move_is_kept_only_where_the_cost_says_it_pays(cartridge):

@@ -69,6 +69,19 @@ def test_screwed_part_is_rot_and_leaves_outward_only_after_a_twist():
     assert np.allclose(space.directions, [Z])
 
 
+def test_a_part_screwed_on_two_thread_lines_turns_about_neither():
+    # A plate held by two parallel screws 40 mm apart: turning about one screw's axis would
+    # swing the plate through the other, so it cannot twist off them (they go first).
+    two = [relation("screwed", "plate", "screw", (0, 0, 0), -Z), relation("screwed", "plate", "screw#2", (40, 0, 0), -Z)]
+    space = relative_space("plate", two)
+    assert space.sdof is SDof.FIX and space.locked and len(space.directions) == 0
+    # A stud screwed into two parts on one line (its origins apart only along the axis, and
+    # off it by less than a fit's radial gap) still twists out.
+    stud = [relation("screwed", "stud", "base", (0, 0, 0), Z), relation("screwed", "stud", "nut", (0.2, 0, 30), Z)]
+    space = relative_space("stud", stud)
+    assert space.sdof is SDof.ROT and not space.locked and np.allclose(space.directions, [Z])
+
+
 def test_sampling_never_loses_a_line_that_the_lattice_misses():
     # An axis not on any lattice point nor a world axis.
     axis = np.array([0.3, 0.5, 0.81])

@@ -32,10 +32,21 @@ from .space import WORLD_AXES
 __all__ = ["module_moves"]
 
 
-def _moved_later(step: Step, world: CollisionWorld, state: set[str], gone: list[str]) -> Step | None:
+def _moved_later(step: Step, world: CollisionWorld, state: set[str], gone: list[str], holder=None) -> Step | None:
     """`step` re-checked in a fuller `state` (the module's parts still in place): None when
-    it collides there, else with its travel and precedences for that state."""
+    it collides there, or when its hand (held again by `holder`, a
+    :class:`glare.cell.grasps.Holder`) finds no grasp there, else with its travel, grasp and
+    precedences for that state."""
     d = np.asarray(step.direction, dtype=np.float64)
+    grasp, after_hand = step.grasp, ()
+    if holder is not None and step.grasp is not None:
+        # The grasp was found without the module's parts in place: a socket that slid past the
+        # shaft then may meet it now.
+        twist = any(q.type is PrimitiveType.TWIST for q in step.primitives)
+        grasp = holder.hold(step.parts, d, state, twist=twist).grasp
+        if grasp is None:
+            return None
+        after_hand = holder.blocking(grasp, step.parts, d, gone)
     others = state - set(step.parts)
     distance = 0.0
     for part in step.parts:
@@ -43,16 +54,17 @@ def _moved_later(step: Step, world: CollisionWorld, state: set[str], gone: list[
         if not sweep.free:
             return None
         distance = max(distance, world.clear_distance(part, d, others))
-    after = sorted({b for part in step.parts for b in world.sweep(part, d, gone).blockers})
+    after = sorted({b for part in step.parts for b in world.sweep(part, d, gone).blockers} | set(after_hand))
     primitives = list(step.primitives)
     moves = [k for k, q in enumerate(primitives) if q.type in (PrimitiveType.PULL, PrimitiveType.MOVE)]
     if moves and distance > step.distance:
         primitives[moves[-1]] = replace(primitives[moves[-1]], distance=distance)
-    return replace(step, distance=max(step.distance, distance), primitives=tuple(primitives), after=tuple(after))
+    return replace(step, distance=max(step.distance, distance), primitives=tuple(primitives), after=tuple(after),
+                   grasp=grasp)
 
 
 def _with_module(plan: Plan, assembly: Assembly, relations: RelationalModel, world: CollisionWorld, module,
-                 *, up, tolerances: Tolerances, options: dict) -> Plan | None:
+                 *, up, tolerances: Tolerances, options: dict, holder=None) -> Plan | None:
     """`plan` with `module` moved as one unit at the first round where it can leave in one
     piece, its parts kept in place until then; None where no round between its first and
     its last part's lets it, or where it does not come apart on its own."""
@@ -81,7 +93,7 @@ def _with_module(plan: Plan, assembly: Assembly, relations: RelationalModel, wor
         for i, s in enumerate(rest):
             if own[0].level <= s.level <= level and i not in rechecked:
                 before = [p for t in rest if t.level < s.level for p in t.parts]
-                rechecked[i] = _moved_later(s, world, set(plan.parts) - set(before), before)
+                rechecked[i] = _moved_later(s, world, set(plan.parts) - set(before), before, holder)
         if any(rechecked[i] is None for i, s in enumerate(rest) if own[0].level <= s.level <= level):
             continue
         subplan = plan_apart(assembly, relations, module, tolerances=tolerances, up=up, **options)
@@ -100,7 +112,7 @@ def _with_module(plan: Plan, assembly: Assembly, relations: RelationalModel, wor
 
 def module_moves(plan: Plan, assembly: Assembly, relations: RelationalModel, world: CollisionWorld,
                  cost: Callable[[Plan], float], *, up=(0.0, 0.0, 1.0), tolerances: Tolerances = TOLERANCES,
-                 admissible: Callable[[Plan, Plan], bool] | None = None, **options) -> Plan:
+                 admissible: Callable[[Plan, Plan], bool] | None = None, holder=None, **options) -> Plan:
     """`plan` with each module that can leave in one piece moved so, where `cost` says it pays.
 
     Parameters
@@ -122,6 +134,9 @@ def module_moves(plan: Plan, assembly: Assembly, relations: RelationalModel, wor
         ``admissible(candidate, current) -> bool``: a further test a plan with one more
         module move must pass against the plan it would replace (:func:`glare.run`: no
         more states of the assembly order needing a hand).
+    holder : glare.cell.grasps.Holder or None
+        With grasps: each step that now runs with the module still in place is held again
+        there, and a round where its hand finds no grasp does not take the module.
     **options
         :func:`glare.plan` options for the modules' subplans (``interference``,
         ``n_directions``, ``max_candidates``, ``fallback``).
@@ -140,7 +155,7 @@ def module_moves(plan: Plan, assembly: Assembly, relations: RelationalModel, wor
         if not set(module) <= {p for s in best.steps for p in s.parts}:
             continue  # the plan never removes all of it
         candidate = _with_module(best, assembly, relations, world, module, up=up, tolerances=tolerances,
-                                 options=options)
+                                 options=options, holder=holder)
         if candidate is None:
             continue
         best_s = cost(best) if best_s is None else best_s

@@ -393,7 +393,7 @@ class _Planner:
         self.times["directions_s"] += time.perf_counter() - t0
         partners = frozenset(r.other(part) for r in own)
         result = _Try(space, depends=partners)
-        if len(search.directions) == 0:
+        if len(search.directions) == 0 or space.locked:
             self.cache[(part, mode)] = result
             return result
         t0 = time.perf_counter()

@@ -38,7 +38,8 @@ we define them by the dimension of W_r:
     W_r is one line or one ray: a pin in a hole, a key in a channel.
 ``fix``
     W_r is empty: no translation is allowed by the relations (also a screwed part whose
-    outward axis the other relations block).
+    outward axis the other relations block, and one screwed on more than one thread axis: a
+    plate held by four screws turns about none of them, so the screws go first).
 
 Relations are hints. The planner tries W_r first and only then falls back to the whole
 sphere, so a wrong relation costs time, not correctness; the collision test always decides.
@@ -46,7 +47,7 @@ sphere, so a wrong relation costs time, not correctness; the collision test alwa
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import linprog
@@ -101,12 +102,15 @@ class Constraints:
         Screwed axes oriented the way the part leaves: after a twist ``d = +a``.
     screwed_with : tuple of str
         Parts the part is screwed to (they need a twist first).
+    screw_origins : (q, 3) float
+        A point on each screwed axis, in the assembly's frame and units.
     """
 
     normals: np.ndarray
     axes: np.ndarray
     screw_axes: np.ndarray
     screwed_with: tuple[str, ...] = ()
+    screw_origins: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def empty(self) -> bool:
@@ -122,7 +126,7 @@ def constraints_for(part: str, relations) -> Constraints:
     relations : iterable of Relation
         Relations of `part` with parts still in place (others are ignored).
     """
-    normals, axes, screw_axes, screwed = [], [], [], []
+    normals, axes, screw_axes, screwed, screw_origins = [], [], [], [], []
     for r in relations:
         if part not in r.parts:
             continue
@@ -133,9 +137,20 @@ def constraints_for(part: str, relations) -> Constraints:
             axes.append(d)
         else:
             screw_axes.append(d)
+            screw_origins.append(r.origin)
             screwed.append(r.other(part))
     as3 = lambda rows: np.array(rows, dtype=np.float64).reshape(-1, 3)  # noqa: E731
-    return Constraints(as3(normals), as3(axes), as3(screw_axes), tuple(sorted(set(screwed))))
+    return Constraints(as3(normals), as3(axes), as3(screw_axes), tuple(sorted(set(screwed))), as3(screw_origins))
+
+
+def _one_line(axes: np.ndarray, origins: np.ndarray, cos_tol: float, offset: float) -> bool:
+    """Whether the thread axes `axes` (q, 3, unit) through `origins` (q, 3) are one line:
+    parallel within the angle and no farther apart than `offset` (assembly units)."""
+    a = axes[0]
+    if np.any(np.abs(axes @ a) < cos_tol):
+        return False
+    apart = np.cross(origins - origins[0], a)
+    return bool(np.all(np.linalg.norm(apart, axis=1) <= offset))
 
 
 @dataclass(frozen=True, slots=True)
@@ -157,6 +172,10 @@ class RelativeSpace:
     twist : bool
         The part must be twisted before it can translate (it is screwed); `directions`
         are those after the twist.
+    locked : bool
+        The part is screwed on more than one thread line: it turns about none of them, so
+        no direction takes it out (not even the planner's whole-sphere fallback, which cannot
+        see threads) until its fasteners have gone.
     """
 
     part: str
@@ -165,6 +184,7 @@ class RelativeSpace:
     directions: np.ndarray
     special: np.ndarray
     twist: bool = False
+    locked: bool = False
 
 
 def _unit_rows(rows: np.ndarray, zero: float) -> np.ndarray:
@@ -379,7 +399,11 @@ def relative_space(
         lat_ok = lat_ok[np.max(lat_ok @ inj_ok.T, axis=1) < merge_cos]
     directions = np.vstack([inj_ok, lat_ok]) if len(inj_ok) or len(lat_ok) else np.zeros((0, 3))
     special = np.r_[np.ones(len(inj_ok), bool), np.zeros(len(lat_ok), bool)]
-    if dimension == 0 or len(directions) == 0:
+    # Threads on two lines: a rigid part cannot turn about both (within a fit's radial gap
+    # they are one line, as a stud screwed into two parts is).
+    locked = screwed and not _one_line(_unit_rows(cons.screw_axes, zero), cons.screw_origins, cos_tol,
+                                       tolerances.fit_clearance)
+    if dimension == 0 or len(directions) == 0 or locked:
         sdof = SDof.FIX
         directions, special = np.zeros((0, 3)), np.zeros(0, bool)
         dimension = 0
@@ -393,4 +417,4 @@ def relative_space(
         sdof = SDof.AGPP
     else:
         sdof = SDof.FITS
-    return RelativeSpace(part, sdof, dimension, directions, special, twist=screwed)
+    return RelativeSpace(part, sdof, dimension, directions, special, twist=screwed, locked=locked)
