@@ -12,7 +12,8 @@ pytest.importorskip("pinocchio")
 pytest.importorskip("toppra")
 
 from glare.cell.arm import Arm, flange_pose  # noqa: E402
-from glare.cell.task import TaskOptions, build_task, feeder_poses, put_down_layout  # noqa: E402
+from glare.cell.putdown import feeder_poses, put_down_layout  # noqa: E402
+from glare.cell.task import TaskOptions, build_task  # noqa: E402
 from glare.errors import ConfigError, InputError  # noqa: E402
 from glare.io.task_json import read_task, write_task  # noqa: E402
 from glare.model.assembly import Assembly  # noqa: E402

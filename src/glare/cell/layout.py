@@ -116,7 +116,7 @@ class CellLayout:
     arm : ArmPlacement
     putdown : Slab
         The table parts are put down on (disassembly) and picked from (assembly): each part
-        gets a feeder pose on its top face (:func:`glare.cell.task.put_down_layout`, which
+        gets a feeder pose on its top face (:func:`glare.cell.putdown.put_down_layout`, which
         grows the table away from the assembly where the parts do not fit it as written).
     fixture : Slab
         The clamp the assembly stands on; the arm's links must clear it.
