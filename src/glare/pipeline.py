@@ -552,8 +552,15 @@ def _feasible_grasps(holder) -> GraspSource:
         twist = any(p.type is PrimitiveType.TWIST for p in step.primitives)
         return holder.feasible(step.parts, step.direction, in_place, twist=twist)
 
-    # The task tries the last-resort hands' grasps after the others', as the holder does.
+    def why(step, in_place) -> str:
+        twist = any(p.type is PrimitiveType.TWIST for p in step.primitives)
+        return holder.hold(step.parts, step.direction, in_place, twist=twist).reason
+
+    # The task tries the last-resort hands' grasps after the others', as the holder does, and
+    # says why a step has none in the state it runs in (turned over, the planner's reason for
+    # a step it held back from the fixture no longer holds).
     source.in_turn = holder._in_turn
+    source.why = why
     return source
 
 

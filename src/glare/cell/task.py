@@ -131,7 +131,8 @@ _REORDER_TRIES = 24
 #: tries them in turn when the step's own grasp is out of the arm's reach. None: each step's
 #: own grasp only. A source with an ``in_turn(grasps)`` attribute (the grasp planner's
 #: :meth:`glare.cell.grasps.Holder._in_turn`) splits grasps into the regular hands' and the
-#: last-resort hands', tried after them; without one, every hand is regular.
+#: last-resort hands', tried after them; without one, every hand is regular. One with a
+#: ``why(step, in_place)`` attribute says why a step it gives no grasp has none.
 GraspSource = Callable[[Step, Sequence[str]], Sequence[Grasp]]
 
 @dataclass(frozen=True, slots=True)
@@ -959,7 +960,8 @@ def _reach_step(builder: _Builder, step: Step, in_place: list[str], q_seed, gras
         return travel
     candidates = _alternatives(builder, step, grasps, in_place)
     if not candidates:
-        reason = step.grasp_reason or "none planned"
+        why = getattr(grasps, "why", None)
+        reason = (why(step, in_place) if why is not None else "") or step.grasp_reason or "none planned"
         return _Failure(reason if reason.startswith("no grasp") else f"no grasp ({reason})")
     failures = []
     # Only the first grasp's failure is reported: the others skip measuring how far out of reach.
